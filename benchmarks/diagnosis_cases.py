@@ -28,7 +28,7 @@ import shutil
 import sys
 import tempfile
 import time
-from collections import Counter, defaultdict
+from collections import Counter
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,7 +53,9 @@ def score_parameter(truth, got, sd):
         return abs(got - truth["value"]) <= truth["abs_tol"]
     if abs(got - truth) <= 0.1 * abs(truth):
         return True
-    return (sd is not None and math.isfinite(sd) and sd < 0.25 * abs(truth)
+    # "within twice the reported standard deviation where that is under a quarter of the
+    # value": the reported value and its reported SD (the report's own claim of precision)
+    return (sd is not None and math.isfinite(sd) and sd < 0.25 * abs(got)
             and abs(got - truth) <= 2 * sd)
 
 

@@ -72,7 +72,7 @@ import scipy.signal as ss
 from grillage_lib.assembly import assemble
 from grillage_lib.bridge import Damping, StiffnessModifier
 from grillage_lib.dynamics import sensor_outputs, simulate
-from grillage_lib.files.bridge_file import bridge_from_dict, read_toml
+from grillage_lib.files.bridge_file import bridge_from_dict
 from grillage_lib.files.output import write_atomic
 from grillage_lib.files.vehicle_file import load_vehicle
 from grillage_lib.loads import point_operator, point_vector

@@ -59,6 +59,8 @@ class RunData:
     dlane: float = 0.0           # path change (m)
     speed_prec: float = 0.0      # relative precision of the logged speed (half a last digit)
     lane_prec: float = 0.0       # precision of the logged path (m)
+    dspeed_free: float = None    # what the records alone say (unbounded estimates)
+    dlane_free: float = None
 
     @property
     def speed_blank(self):

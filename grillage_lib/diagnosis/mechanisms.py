@@ -45,6 +45,11 @@ PRIOR_TIRE_DEFL_M = 0.95 * IN
 PRIOR_BODY_ZETA = 0.075
 PRIOR_BUMP_BODY_HZ = 2.0
 PRIOR_RAMP_M = 3.0 * IN
+# standard deviations of the priors (uniform over the typical range: unsprung 8-12 % of the
+# axle's mass, static tire deflection 0.8-1.1 in, joint gap 2-6 in), propagated into the
+# fitted parameters' uncertainty
+PRIOR_SD = {"unsprung_frac": 0.04 / math.sqrt(12), "tire_defl_m": 0.3 * IN / math.sqrt(12),
+            "ramp_m": 4.0 * IN / math.sqrt(12)}
 
 
 @dataclass
@@ -80,7 +85,22 @@ class Candidate:
         return np.array([p.x0 for p in self.params])
 
     def key(self, x):
-        return (self.label,) + tuple(round(float(v), 12) for v in np.atleast_1d(x))
+        ov = tuple(sorted(self.data.get("override", {}).items()))
+        return (self.label,) + ov + tuple(round(float(v), 12) for v in np.atleast_1d(x))
+
+    def priors(self):
+        """The priors this candidate rests on: name -> (value, standard deviation)."""
+        if self.id == "vehicle_interaction":
+            return {"unsprung_frac": (PRIOR_UNSPRUNG, PRIOR_SD["unsprung_frac"]),
+                    "tire_defl_m": (PRIOR_TIRE_DEFL_M, PRIOR_SD["tire_defl_m"])}
+        if self.id == "joint_bump":
+            return {"ramp_m": (PRIOR_RAMP_M, PRIOR_SD["ramp_m"])}
+        return {}
+
+    def with_prior(self, name, value):
+        import dataclasses
+        return dataclasses.replace(self, data={**self.data, "override": {
+            **self.data.get("override", {}), name: value}})
 
 
 @dataclass
@@ -339,15 +359,20 @@ def realise(ctx: Context, active) -> State:
         elif mid == "joint_bump":
             h = float(x[0]) * IN
             xj = cand.choice["x_joint_m"]
+            ramp = cand.data.get("override", {}).get("ramp_m", PRIOR_RAMP_M)
             if cand.data.get("sprung_file"):
-                st.road = joint_road(ctx.bridge, h, xj)
+                st.road = joint_road(ctx.bridge, h, xj, ramp)
                 rkey.append(cand.key(x))
             else:
-                st.bump_effect = (h, xj)
+                st.bump_effect = (h, xj, ramp)
         elif mid == "vehicle_interaction":
             fb = float(x[0])
             zb = float(math.exp(x[1])) if len(x) > 1 else PRIOR_BODY_ZETA
-            st.vehicle_fn = (lambda v, fb=fb, zb=zb: sprung_version(v, fb, zeta_body=zb))
+            ov = cand.data.get("override", {})
+            uf = ov.get("unsprung_frac", PRIOR_UNSPRUNG)
+            td = ov.get("tire_defl_m", PRIOR_TIRE_DEFL_M)
+            st.vehicle_fn = (lambda v, fb=fb, zb=zb, uf=uf, td=td:
+                             sprung_version(v, fb, unsprung_frac=uf, tire_defl_m=td, zeta_body=zb))
             vkey.append(cand.key(x))
         elif mid == "sensor_gain":
             st.gains[cand.choice["j"]] *= float(x[0])

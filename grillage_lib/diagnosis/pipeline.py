@@ -35,13 +35,18 @@ def _load_inputs(bridge, recordings):
         b = bridge_from_dict(d, file=str(bridge))
         if is_engineering_form(d):
             doc = d
+    notes = []
     if isinstance(recordings, Recordings):
         rec = recordings
     else:
-        with warnings.catch_warnings(record=True) as w:
+        with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             rec = load_recordings(recordings, bridge=b)
-    return b, doc, rec
+        for w in caught:
+            msg = str(w.message)
+            if msg not in notes and len(notes) < 20:
+                notes.append(msg)
+    return b, doc, rec, notes
 
 
 def _heldout_ids(runs, heldout):
@@ -96,7 +101,8 @@ def diagnose(bridge, recordings, *, heldout=None, figures=None, report=None, ver
     ``bridge``: a bridge file (path) or a :class:`~grillage_lib.bridge.Bridge`; an
     engineering-form file lets composite action and barrier participation be tried.
     ``recordings``: a recordings folder (path) or a loaded ``Recordings``. ``heldout``: the run
-    ids kept out of every fit (default every third run). ``figures``: a folder for the figures;
+    ids kept out of every fit (default: about a third, every path and direction kept in the
+    calibration set). ``figures``: a folder for the figures;
     ``report``: a JSON file to write. Returns a :class:`~.report.DiagnosisResult`.
     """
     from ._blas import single_threaded_blas
@@ -111,7 +117,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
 
     t_start = time.perf_counter()
     log = (lambda *a: print(*a, flush=True)) if verbose else (lambda *a: None)
-    b, doc, rec = _load_inputs(bridge, recordings)
+    b, doc, rec, load_notes = _load_inputs(bridge, recordings)
     sensors = sensor_specs(b, rec)
     runs = load_runs(rec, sensors)
     if not runs:
@@ -124,6 +130,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     fw = Forward(sensors, f_hi, {r.id: r.aa_hz for r in runs})
     vehicles = {r.id: rec.vehicles[r.vehicle] for r in runs}
     ctx = MM.Context(b, doc, sensors, vehicles, runs)
+    ctx.notes.extend(load_notes)
     MM.engineering_sensitivities(ctx)
     prob = Problem(ctx, fw)
     base = MM.realise(ctx, [])
@@ -225,10 +232,29 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         trials = []
         for s in top:
             trial = active + [(s.cand, s.x)]
+            kin = s.cand.id in ("speed_error", "lateral_offset")
+            keep_kin = {r.id: (r.dspeed, r.dlane) for r in cal}
+            if kin:
+                # start from what the runs' free estimates say in common
+                what = "speed" if s.cand.id == "speed_error" else "lane"
+                common, rest = prob.common_kinematic(cal, what)
+                x0 = math.exp(common) if what == "speed" else common / MM.IN
+                p0 = s.cand.params[0]
+                trial = active + [(s.cand, np.array([float(np.clip(x0, p0.lo, p0.hi))]))]
+                for r in cal:
+                    if r.id in rest:
+                        if what == "speed":
+                            r.dspeed = rest[r.id]
+                        else:
+                            r.dlane = rest[r.id]
             J_init = None
             if s.J is not None and all(getattr(c, "_J", None) is not None for c, _ in active):
                 J_init = np.column_stack([-c._J for c, _ in active] + [-s.J])
-            fr = fitter.fit(trial, J_init=J_init, max_nfev=8, with_sd=False)
+            # a speed or path error is judged with each run's speed and path free within its
+            # note's precision (what the note allows is a nuisance)
+            fr = fitter.fit(trial, J_init=J_init, max_nfev=8, with_sd=False, kinematic=kin)
+            for r in cal:
+                r.dspeed, r.dlane = keep_kin[r.id]
             eff, where = effect_of(prob, cal, fr, s.cand)
             fr.effect_sigma, fr.effect_where = eff, where
             dchi2 = current.chi2 - fr.chi2
@@ -382,8 +408,16 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
                     f"{h.get('effect_sigma', float('nan')):.1f} noise SD"
                     + (f" on {where[0]} in run {where[1]}" if where else "")
                     + f". Signature: {c.mech.signature}.")
+        parts = {}
+        if final.sd_parts:
+            i0 = sum(len(cc.params) for cc, _ in active[:n_])
+            for part, arr in final.sd_parts.items():
+                _, u = MM.report_parameters(c, x, arr[i0:i0 + len(c.params)])
+                for name, v in u.items():
+                    parts.setdefault(name, {})[part] = v
         mech_out.append({"id": c.id, "parameters": params, "uncertainty": unc,
-                         "evidence": evidence, "explanation": expl, "label": c.label})
+                         "uncertainty_parts": parts, "evidence": evidence, "explanation": expl,
+                         "label": c.label})
     partial = []
     if verdict == "unexplained" and mech_out:
         partial = mech_out

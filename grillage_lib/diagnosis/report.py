@@ -84,7 +84,8 @@ class DiagnosisResult:
             "verdict": self.verdict,
             "mismatch": self._mismatch(self.cells_before),
             "mechanisms": [{k: m[k] for k in ("id", "parameters", "uncertainty", "evidence",
-                                              "explanation")} for m in self.mechanisms],
+                                              "explanation", "uncertainty_parts") if k in m}
+                           for m in self.mechanisms],
             "nuisance": {
                 "arrival_s": {k: round(v, 5) for k, v in self.nuisances["arrival_after"].items()},
                 "arrival_sd_s": self.nuisances["arrival_sd"],

@@ -30,15 +30,17 @@ when the model explains everything.
    diagnosis tests). Consistent -> ``missing_physics`` (or ``no_missing_physics`` with no
    mechanism); not -> ``unexplained``.
 
-Uncertainties: the covariance ``(J^T J)^-1`` of the whitened problem at the solution (fresh
-finite differences), scaled by the reduced chi-square where that exceeds one.
+Uncertainties, added in quadrature: the noise, ``(J^T J)^-1`` of the whitened problem at the
+solution (fresh finite differences) scaled by the reduced chi-square where that exceeds one; the
+model form, the parameter change that would compensate an error of ``EPS_MODEL`` of the whole
+prediction (the model's measured agreement with an independent code); and, for a mechanism
+resting on priors, the change that compensates each prior moved by its standard deviation.
 """
 from __future__ import annotations
 
 import math
 import time
-import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse.linalg as spla
@@ -49,8 +51,8 @@ from ..elements import local_stiffness, to_global
 from ..grid import GIRDER
 from ..loads import point_operator
 from . import mechanisms as MM
-from .forward import RunSetting, SimResponse, sample
-from .locate import lowpass, refine_arrival
+from .forward import RunSetting, sample
+from .locate import lowpass
 
 A_MIN = 1.0
 EPS_PRIOR = 0.2              # share of a prior-based mechanism's own effect it is trusted to
@@ -140,15 +142,15 @@ class Problem:
         t_after = self._t_after(run, rs, b)
         resp = self.fw.response(b, state.bkey, run.id, rs, t_after)
         if state.bump_effect:
-            h, xj = state.bump_effect
+            h, xj, ramp = state.bump_effect
             key = ("bump_prior", run.vehicle)
             if key not in self._veh:
                 self._veh[key] = MM.sprung_version(self.ctx.vehicles[run.id],
                                                    MM.PRIOR_BUMP_BODY_HZ)
             veh = self._veh[key]
             rs0 = RunSetting(veh, rs.speed, rs.lane, rs.direction, None, key=key + (0.0,))
-            rs1 = RunSetting(veh, rs.speed, rs.lane, rs.direction, MM.joint_road(b, h, xj),
-                             key=key + (round(h, 9), xj))
+            rs1 = RunSetting(veh, rs.speed, rs.lane, rs.direction,
+                             MM.joint_road(b, h, xj, ramp), key=key + (round(h, 9), xj, ramp))
             r0 = self.fw.response(b, state.bkey, run.id, rs0, t_after)
             r1 = self.fw.response(b, state.bkey, run.id, rs1, t_after)
             return _Sum([(resp, 1.0), (r1, 1.0), (r0, -1.0)])
@@ -232,7 +234,6 @@ class Problem:
         at a reference speed, low-passed below half the first frequency, is a function of the
         vehicle's position, so at any other speed it is the same history time-scaled; every
         speed of a 1.4 % grid is scored with the best arrival (FFT cross-correlation)."""
-        import scipy.signal as ss_
         b = state.bridge
         v_ref = 10.0
         resp = self.response(state, run, speed=v_ref).parts[0][0]
@@ -281,9 +282,15 @@ class Problem:
 
     def refine_kinematics(self, state, run, iters=2):
         """Arrival, and speed and path within the notes' precision (bounded linear least
-        squares on finite-difference sensitivities, twice)."""
+        squares on finite-difference sensitivities, twice). The unbounded estimates (what the
+        records alone say, within 10 % and 1 m) are kept as ``run.dspeed_free`` and
+        ``run.dlane_free``: a speed or path error common to the runs starts from them."""
         from scipy.optimize import lsq_linear
-        for _ in range(iters):
+        run.dspeed_free, run.dlane_free = run.dspeed, run.dlane
+        for it in range(iters + 1):
+            free = it == 0                          # first the records alone, then bounded
+            if free:
+                keep = (run.arrival, run.dspeed, run.dlane)
             P, dP, _ = self.predict(state, run)
             r = self.whitened(run, P).ravel()
             cols = [(dP[run.fit0:] * self.w[None, :] * self.valid(run)).ravel()]
@@ -293,15 +300,17 @@ class Problem:
                 h = 0.5 * run.speed_prec
                 P2, _, _ = self.predict(state, run, dspeed=run.dspeed + h)
                 cols.append((self.whitened(run, P2).ravel() - r) / h * -1.0)
-                lo.append(-run.speed_prec - run.dspeed)
-                hi.append(run.speed_prec - run.dspeed)
+                b_ = 0.1 if free else run.speed_prec
+                lo.append(-b_ - run.dspeed)
+                hi.append(b_ - run.dspeed)
                 names.append("speed")
             if run.lane_prec > 0 and not run.lane_blank:
                 h = 0.5 * run.lane_prec
                 P2, _, _ = self.predict(state, run, dlane=run.dlane + h)
                 cols.append((self.whitened(run, P2).ravel() - r) / h * -1.0)
-                lo.append(-run.lane_prec - run.dlane)
-                hi.append(run.lane_prec - run.dlane)
+                b_ = 1.0 if free else run.lane_prec
+                lo.append(-b_ - run.dlane)
+                hi.append(b_ - run.dlane)
                 names.append("lane")
             A = np.column_stack(cols)
             # r(theta) ~ r - A d  (A = d prediction / d theta, whitened; arrival: -dP)
@@ -314,6 +323,29 @@ class Problem:
                     run.dspeed += float(d)
                 else:
                     run.dlane += float(d)
+            if free:
+                run.dspeed_free, run.dlane_free = run.dspeed, run.dlane
+                run.arrival, run.dspeed, run.dlane = keep
+                run.dspeed = float(np.clip(run.dspeed_free, -run.speed_prec, run.speed_prec))
+                run.dlane = float(np.clip(run.dlane_free, -run.lane_prec, run.lane_prec))
+
+    def common_kinematic(self, runs, what):
+        """A speed factor (or path offset, m) common to the logged runs, from their free
+        estimates: their mean weighted by the notes' precision (a rounding error of the note
+        is uniform within it: variance precision^2 / 3), and each run's remaining deviation
+        within its precision."""
+        rows = [(r.dspeed_free if what == "speed" else r.dlane_free,
+                 r.speed_prec if what == "speed" else r.lane_prec, r) for r in runs
+                if getattr(r, "dspeed_free", None) is not None
+                and not (r.speed_blank if what == "speed" else r.lane_blank)]
+        rows = [x for x in rows if x[1] > 0]
+        if not rows:
+            return 0.0, {}
+        w = np.array([3.0 / p ** 2 for _, p, _ in rows])
+        d = np.array([v for v, _, _ in rows])
+        common = float(np.sum(w * d) / np.sum(w))
+        rest = {r.id: float(np.clip(v - common, -p, p)) for v, p, r in rows}
+        return common, rest
 
 
 def _refine_sum(run, resp, sig, zero, t_a, gains=None, drift=None, iters=6):
@@ -356,6 +388,8 @@ class FitResult:
     wall_s: float = 0.0
     red_chi2: float = 1.0
     corr: np.ndarray = None
+    sd_parts: dict = None         # the SDs' parts: noise, model_form, priors (fit coordinates)
+    r: np.ndarray = None          # the whitened data residual at the solution
 
     def apply(self, runs):
         for r in runs:
@@ -545,11 +579,39 @@ class Fitter:
         sds = [np.full(len(c.params), np.nan) for c, _ in active]
         red = max(1.0, chi2 / max(n_eff - len(theta), 1.0))
         corr = None
+        parts = {}
         if with_sd and m:
             Jm = mech_fd(theta, r0)
             J = prior_rows(np.hstack([Jm, nuisance_cols(theta, r0, dlist)]))
-            cov = np.linalg.pinv(J.T @ J) * red
-            sd_all = np.sqrt(np.maximum(np.diag(cov), 0.0))
+            Ginv = np.linalg.pinv(J.T @ J)
+            cov = Ginv * red
+            var_noise = np.maximum(np.diag(cov), 0.0)
+
+            def shift(dr):
+                """Parameter change that compensates a change dr of the data residual."""
+                v = np.concatenate([dr, np.zeros(J.shape[0] - len(dr))])
+                return -Ginv @ (J.T @ v)
+
+            # model form: what an error of EPS_MODEL of the whole prediction could move
+            y_w = np.concatenate([np.where(prob.valid(r), (r.Y[r.fit0:] - r.zero[None, :])
+                                           * prob.w[None, :], 0.0).ravel() for r in self.runs])
+            var_model = shift(EPS_MODEL * (y_w - r0)) ** 2
+            # priors of prior-based mechanisms, one standard deviation each
+            var_prior = np.zeros(len(theta))
+            for n_, (c, _) in enumerate(active):
+                for name, (val, sd_p) in c.priors().items():
+                    act2 = [(cc.with_prior(name, val + sd_p) if j == n_ else cc, xx)
+                            for j, ((cc, _), xx) in enumerate(zip(active, xs))]
+                    st2 = MM.realise(prob.ctx, act2)
+                    rr = []
+                    for r in self.runs:
+                        ta, ds, dl = run_args(r, nu)
+                        P2, _, _ = prob.predict(st2, r, ta, dspeed=ds, dlane=dl)
+                        rr.append(prob.whitened(r, P2).ravel())
+                    var_prior += shift(np.concatenate(rr) - r0) ** 2
+            sd_all = np.sqrt(var_noise + var_model + var_prior)
+            parts = {"noise": np.sqrt(var_noise[:m]), "model_form": np.sqrt(var_model[:m]),
+                     "priors": np.sqrt(var_prior[:m])}
             i = 0
             for n_, (c, _) in enumerate(active):
                 k = len(c.params)
@@ -560,7 +622,8 @@ class Fitter:
         nuis = {r.id: run_args(r, nu) for r in self.runs}
         return FitResult(active=[(c, x) for (c, _), x in zip(active, xs)], chi2=chi2,
                          n_eff=n_eff, x=xs, sd=sds, nuis=nuis, nfev=sol.nfev,
-                         wall_s=time.perf_counter() - t0, red_chi2=red, corr=corr)
+                         wall_s=time.perf_counter() - t0, red_chi2=red, corr=corr,
+                         sd_parts=parts, r=r0)
 
 
 # ====================================================================== screening
@@ -857,30 +920,12 @@ class Screener:
             results.append(scr)
         return results
 
-    def damage_average(self, k, lnN_scale=1.0):
-        """Model average over girder k's segments: weights exp(-(dchi2_max - dchi2)/2)."""
-        rows = [(d, loss, i0, i1) for (kk, i0, i1), (d, loss) in self.damage_table.items()
-                if kk == k]
-        if not rows:
-            return None
-        d = np.array([r[0] for r in rows])
-        w = np.exp(-(d.max() - d) / 2.0)
-        w /= w.sum()
-        s = self.prob.ctx.bridge.x_nodes_m
-        x0 = np.array([s[r[2]] for r in rows])
-        x1 = np.array([s[r[3]] for r in rows])
-        loss = np.array([r[1] for r in rows])
-
-        def ms(v):
-            m = float(np.sum(w * v))
-            return m, float(math.sqrt(max(np.sum(w * (v - m) ** 2), 0.0)))
-        return {"x0": ms(x0), "x1": ms(x1), "loss": ms(loss), "n": len(rows),
-                "w_max": float(w.max())}
-
     def refine_damage(self, fitter, fit, max_moves=4, log=None):
         """Move the ends of the fitted damage segment one element at a time: the two moves
         (extend or shrink at either end) the adjoint sensitivity at the fitted model ranks
-        best are refitted, and the better is kept while chi-square falls. The chi-square of
+        best are refitted, and the better is kept while chi-square falls by more than the
+        model-form margin (what an error of EPS_MODEL of the prediction could change the
+        difference by). The chi-square of
         every segment tried is kept (``self.damage_tried``) for the uncertainty of the
         location and of the loss."""
         prob = self.prob
@@ -891,7 +936,7 @@ class Screener:
                 break
             cand, x = fit.active[k_dmg]
             k, i0, i1 = cand.choice["k"], cand.choice["i0"], cand.choice["i1"]
-            tried[(k, i0, i1)] = (fit.chi2, float(x[0]))
+            tried[(k, i0, i1)] = (fit.chi2, float(x[0]), fit.r)
             st = MM.realise(prob.ctx, fit.active)
             fit.apply(self.runs)
             r = np.concatenate([prob.whitened(run, prob.predict(st, run)[0]).ravel()
@@ -921,13 +966,23 @@ class Screener:
                 trial = [(c, xx) if j != k_dmg else (new, np.array([l_new]))
                          for j, (c, xx) in enumerate(fit.active)]
                 fr = fitter.fit(trial, max_nfev=6, with_sd=False)
-                tried[(k, n0, n1)] = (fr.chi2, float(fr.x[k_dmg][0]))
+                tried[(k, n0, n1)] = (fr.chi2, float(fr.x[k_dmg][0]), fr.r)
                 if log:
                     log(f"  damage {name}: {cand.label} -> {new.label}: chi2 {fit.chi2:.1f} -> "
                         f"{fr.chi2:.1f}")
                 if best is None or fr.chi2 < best.chi2:
                     best = fr
-            if best is None or best.chi2 >= fit.chi2:
+            # keep a move only when chi2 falls by more than a model-form error of EPS_MODEL
+            # of the prediction could change the difference (see damage_spread)
+            margin = 0.0
+            if best is not None and best.r is not None and fit.r is not None:
+                y_w = np.concatenate([np.where(prob.valid(r), (r.Y[r.fit0:] - r.zero[None, :])
+                                               * prob.w[None, :], 0.0).ravel() for r in self.runs])
+                margin = 2.0 * abs(float((EPS_MODEL * (y_w - fit.r)) @ (best.r - fit.r)))
+            if best is None or fit.chi2 - best.chi2 <= margin:
+                if log and best is not None:
+                    log(f"  damage: kept {cand.label} (the move gains {fit.chi2 - best.chi2:.1f}, "
+                        f"model-form margin {margin:.1f})")
                 fit.apply(self.runs)
                 break
             fit = best
@@ -936,22 +991,37 @@ class Screener:
 
     def damage_spread(self, red_chi2=1.0):
         """Weighted mean and spread of start, end and loss over the segments tried by
-        :meth:`refine_damage` (weights exp(-dchi2 / 2), dchi2 from the best)."""
+        :meth:`refine_damage`. Weights ``exp(-max(0, dchi2 - m) / 2)``: ``dchi2`` from the best
+        segment, ``m`` what a model-form error of EPS_MODEL of the prediction could change that
+        difference by, ``2 |e . (r_seg - r_best)|`` with ``e = EPS_MODEL x prediction``; a
+        segment the model cannot tell from the best within its own accuracy counts fully."""
         tried = getattr(self, "damage_tried", None)
         if not tried:
             return None
+        prob = self.prob
         s = self.prob.ctx.bridge.x_nodes_m
         keys = list(tried)
         c2 = np.array([tried[k][0] for k in keys])
-        w = np.exp(-(c2 - c2.min()) / (2.0 * red_chi2))
+        best = keys[int(np.argmin(c2))]
+        r_best = tried[best][2]
+        y_w = np.concatenate([np.where(prob.valid(r), (r.Y[r.fit0:] - r.zero[None, :])
+                                       * prob.w[None, :], 0.0).ravel() for r in self.runs])
+        e = EPS_MODEL * (y_w - r_best)
+        d = []
+        for k in keys:
+            rk = tried[k][2]
+            m = 2.0 * abs(float(e @ (rk - r_best))) if rk is not None and r_best is not None else 0.0
+            d.append(max(0.0, (tried[k][0] - c2.min()) / red_chi2 - m))
+        w = np.exp(-np.array(d) / 2.0)
         w /= w.sum()
 
         def ms(v):
             v = np.asarray(v, float)
-            m = float(np.sum(w * v))
-            return m, float(math.sqrt(max(np.sum(w * (v - m) ** 2), 0.0)))
+            m_ = float(np.sum(w * v))
+            return m_, float(math.sqrt(max(np.sum(w * (v - m_) ** 2), 0.0)))
         return {"x0": ms([s[k[1]] for k in keys]), "x1": ms([s[k[2]] for k in keys]),
-                "loss": ms([tried[k][1] for k in keys]), "n": len(keys)}
+                "loss": ms([tried[k][1] for k in keys]), "n": len(keys),
+                "weights": {k: float(wi) for k, wi in zip(keys, w)}}
 
 
 # ====================================================================== consistency
