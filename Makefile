@@ -34,6 +34,7 @@ bench: deps
 	$(PY) benchmarks/vs_opensees.py
 	$(PY) benchmarks/tractor_run.py
 	$(PY) benchmarks/sweep_ch5.py
+	$(PY) benchmarks/diagnosis_cases.py
 
 # the chapter 5 sweeps (cached on disk: an interrupted sweep resumes)
 sweep: deps

@@ -93,14 +93,24 @@ def main(path=None):
     full_us = (full.kernel_s + full.operators_s) / steps * 1e6
     acc_modal = np.column_stack([modal.acc[n] for n in out.names])
     acc_full = np.column_stack([full.acc[n] for n in out.names])
-    # the modal path resolves up to f_max (16 Hz by default): compare low-passed there too,
-    # and raw with a higher cut-off (200 Hz) as a second configuration
+    # the modal path resolves up to f_max (16 Hz by default): compare low-passed there too;
+    # raw accelerations hold every mode the cut-off keeps, so the truncation error of the raw
+    # peaks is measured for a ladder of cut-offs (same dt and steps as the full-DOF path)
     sos = butter(4, 16.0, fs=1 / dt, output="sos")
     lp = lambda a: np.abs(sosfiltfilt(sos, a, axis=0)).max()  # noqa: E731
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        modal200 = simulate(model, veh, speed, method="modal", cutoff_hz=200.0, **kw)
-    acc_200 = np.column_stack([modal200.acc[n] for n in out.names])
+    ladder = []
+    for cut in (64.0, 100.0, 150.0, 200.0):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            rc = min((simulate(model, veh, speed, method="modal", cutoff_hz=cut, **kw)
+                      for _ in range(REPEATS)), key=lambda r: r.kernel_s + r.operators_s)
+        acc_c = np.column_stack([rc.acc[n] for n in out.names])
+        dis_c = np.column_stack([rc.disp[n] for n in out.names])
+        ladder.append({"cutoff_hz": cut, "n_modes": int(rc.n_modes),
+                       "ratio_per_step": float(wall_os / ((rc.kernel_s + rc.operators_s))),
+                       "deflection_peak_rel": float(abs(np.abs(dis_c).max() / np.abs(ours_full).max() - 1)),
+                       "accel_peak_rel": float(abs(np.abs(acc_c).max() / np.abs(acc_full).max() - 1))})
+    ok = [c for c in ladder if c["deflection_peak_rel"] <= 0.005 and c["accel_peak_rel"] <= 0.03]
     result = {
         "ratio_per_step": os_us / modal_us,
         "max_rel_diff": float(np.max(np.abs(ours_modal - w_os)) / peak),
@@ -110,9 +120,8 @@ def main(path=None):
             abs(np.abs(ours_modal).max() / np.abs(ours_full).max() - 1)),
         "modal_vs_full_accel_peak_rel": float(abs(np.abs(acc_modal).max() / np.abs(acc_full).max() - 1)),
         "modal_vs_full_accel_peak_rel_lowpass_16hz": float(abs(lp(acc_modal) / lp(acc_full) - 1)),
-        "modal200_vs_full_accel_peak_rel": float(abs(np.abs(acc_200).max() / np.abs(acc_full).max() - 1)),
-        "modal200_ratio_per_step": float(wall_os / steps * 1e6 / ((modal200.kernel_s + modal200.operators_s) / steps * 1e6)),
-        "modal200_n_modes": int(modal200.n_modes),
+        "cutoff_ladder": ladder,
+        "smallest_cutoff_within_0.5pct_deflection_3pct_accel": ok[0] if ok else None,
         "ours_us_per_step": modal_us,
         "ours_kernel_us_per_step": modal.kernel_s / steps * 1e6,
         "full_dof_us_per_step": full_us,

@@ -32,23 +32,23 @@ the criteria the thesis reviews in sections 2.2-2.3:
 
 References
 ----------
-AASHTO (1977). Interim Specifications -- Bridges (deflection commentary after Wright and Walker).
-AASHTO LRFD Bridge Design Specifications, 9th ed. (2020): 2.5.2.6.2 (criteria for deflection),
-    3.6.1.1.1 (number of design lanes), 3.6.1.1.2 (multiple presence), 3.6.1.2.2 (design truck),
-    3.6.1.2.4 (design lane load), 3.6.1.3.2 (loading for optional live-load deflection
-    evaluation), 3.6.2.1 (dynamic load allowance).
-Billing, J.R. and Green, R. (1984). Design provisions for dynamic loading of highway bridges.
-    Transp. Res. Record 950, 94-103 (levels as quoted in thesis 2.2).
-BSI (2006). BS 5400-2:2006 Steel, concrete and composite bridges -- Specification for loads,
-    Annex B (vibration serviceability of footbridges); Highways Agency BD 37/01 Appendix B.
-ISO 2631-1:1997. Mechanical vibration and shock -- Evaluation of human exposure to whole-body
-    vibration -- Part 1: General requirements.  Annex A (weighting filters), 6.3.1 (running
-    r.m.s., MTVV), Annex C.2.3 (comfort reactions in public transport).
-Roeder, C.W., Barth, K., Bergman, A. (2002). Improved live load deflection criteria for steel
-    bridges. NCHRP Web Document 46 (reviews the Wright-Walker, Ontario/Canadian and Australian
-    criteria).
-Wright, R.N. and Walker, W.H. (1971). Criteria for the deflection of steel bridges. AISI Bulletin
-    19; "Vibration and deflection of steel bridges", AISC Engineering Journal 8(1), 20-31.
+* AASHTO (1977). Interim Specifications -- Bridges (deflection commentary after Wright and Walker).
+* AASHTO LRFD Bridge Design Specifications, 9th ed. (2020): 2.5.2.6.2 (criteria for deflection),
+  3.6.1.1.1 (number of design lanes), 3.6.1.1.2 (multiple presence), 3.6.1.2.2 (design truck),
+  3.6.1.2.4 (design lane load), 3.6.1.3.2 (loading for optional live-load deflection
+  evaluation), 3.6.2.1 (dynamic load allowance).
+* Billing, J.R. and Green, R. (1984). Design provisions for dynamic loading of highway bridges.
+  Transp. Res. Record 950, 94-103 (levels as quoted in thesis 2.2).
+* BSI (2006). BS 5400-2:2006 Steel, concrete and composite bridges -- Specification for loads,
+  Annex B (vibration serviceability of footbridges); Highways Agency BD 37/01 Appendix B.
+* ISO 2631-1:1997. Mechanical vibration and shock -- Evaluation of human exposure to whole-body
+  vibration -- Part 1: General requirements.  Annex A (weighting filters), 6.3.1 (running
+  r.m.s., MTVV), Annex C.2.3 (comfort reactions in public transport).
+* Roeder, C.W., Barth, K., Bergman, A. (2002). Improved live load deflection criteria for steel
+  bridges. NCHRP Web Document 46 (reviews the Wright-Walker, Ontario/Canadian and Australian
+  criteria).
+* Wright, R.N. and Walker, W.H. (1971). Criteria for the deflection of steel bridges. AISI Bulletin
+  19; "Vibration and deflection of steel bridges", AISC Engineering Journal 8(1), 20-31.
 """
 from __future__ import annotations
 
@@ -210,7 +210,7 @@ def _wk_analog(p=WK_PARAMETERS):
 
 
 def wk_response(frequency_hz):
-    """|Wk(f)|, the ISO 2631-1 vertical weighting's modulus at the given frequencies (Hz)."""
+    """``|Wk(f)|``, the ISO 2631-1 vertical weighting's modulus at the given frequencies (Hz)."""
     num, den = _wk_analog()
     s = 2j * np.pi * np.asarray(frequency_hz, float)
     return np.abs(np.polyval(num, s) / np.polyval(den, s))

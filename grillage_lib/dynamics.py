@@ -207,8 +207,15 @@ def simulate(model: Model, vehicle: Vehicle, speed_m_s: float, *, lane_offset_m=
     (default midway between the deck edges). ``road`` is the surface: None (smooth), a
     :class:`~grillage_lib.road.RoadTracks`, an ISO 8608 class letter ``"A"``..``"H"`` (a random
     two-track profile, reproducible from ``seed``, long enough for the whole run) or a measured
-    profile file (:func:`grillage_lib.road.read_profile`, x in bridge coordinates). ``f_max_hz`` is the highest frequency the outputs must resolve; the modal
-    cut-off defaults to 3 times it. ``tol`` is the per-step convergence of the leaf-spring and
+    profile file (:func:`grillage_lib.road.read_profile`, x in bridge coordinates).
+    ``f_max_hz`` is the highest frequency the outputs must resolve; the modal cut-off
+    (``cutoff_hz``) defaults to 3 times it. Deflections and strains converge fast with the
+    cut-off (mode-acceleration correction); raw accelerations do not, since a load moving
+    across the grid's nodes excites high modes: on I-287 under HS20 forces at 60 mph the raw
+    acceleration peak is 7.9 % off the full-DOF one at the default 48 Hz, 3.3 % at 100 Hz and
+    0.4 % at 150 Hz, while accelerations low-passed at ``f_max_hz`` agree to 0.6 % at the
+    default (``benchmarks/vs_opensees.py``). For raw peak accelerations give ``cutoff_hz``
+    (and a ``dt_s`` the time-step guard accepts) or ``method="full"``. ``tol`` is the per-step convergence of the leaf-spring and
     contact iteration, relative to the leaf forces: 1e-6 changes the body acceleration of the
     HS20 tractor-semitrailer over I-287 by 3e-6 of its peak against 1e-12 (benchmarks).
     """

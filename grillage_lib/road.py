@@ -20,19 +20,19 @@ that is the amplitude ``sqrt(2 Gd dn)`` used below. The two forms give the same 
 
 References
 ----------
-ASTM E1926-08 (2021). Standard practice for computing International Roughness Index of roads
-    from longitudinal profile measurements.
-Dodds, C.J. & Robson, J.D. (1973). The description of road surface roughness. J. Sound Vib.
-    31(2), 175-183.
-ISO 8608:1995 / ISO 8608:2016. Mechanical vibration -- Road surface profiles -- Reporting of
-    measured data.
-Kamash, K.M.A. & Robson, J.D. (1978). The application of isotropy in road surface modelling.
-    J. Sound Vib. 57(1), 89-100.
-Sayers, M.W. (1995). On the calculation of International Roughness Index from longitudinal road
-    profile. Transp. Res. Rec. 1501, 1-12.
-Shinozuka, M. & Jan, C.-M. (1972). Digital simulation of random processes and its applications.
-    J. Sound Vib. 25(1), 111-128.
-DLMF 10.32.11 (integral representation of the modified Bessel function K_nu).
+* ASTM E1926-08 (2021). Standard practice for computing International Roughness Index of roads
+  from longitudinal profile measurements.
+* Dodds, C.J. & Robson, J.D. (1973). The description of road surface roughness. J. Sound Vib.
+  31(2), 175-183.
+* ISO 8608:1995 / ISO 8608:2016. Mechanical vibration -- Road surface profiles -- Reporting of
+  measured data.
+* Kamash, K.M.A. & Robson, J.D. (1978). The application of isotropy in road surface modelling.
+  J. Sound Vib. 57(1), 89-100.
+* Sayers, M.W. (1995). On the calculation of International Roughness Index from longitudinal road
+  profile. Transp. Res. Rec. 1501, 1-12.
+* Shinozuka, M. & Jan, C.-M. (1972). Digital simulation of random processes and its applications.
+  J. Sound Vib. 25(1), 111-128.
+* DLMF 10.32.11 (integral representation of the modified Bessel function K_nu).
 """
 from __future__ import annotations
 

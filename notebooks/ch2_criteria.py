@@ -47,40 +47,19 @@ if quick:
 # its content changes.
 
 # %% tags=["hide-input"]
-import io
 import time
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 from IPython.display import Markdown, display
 
-from grillage_lib.files.output import write_atomic
+from grillage_lib.files.output import ResultsFolder
 
-ROOT = next(p for p in (Path.cwd(), *Path.cwd().parents) if (p / "pyproject.toml").exists())
-OUT = ROOT / results_dir
-TABLES, FIGURES = OUT / "tables", OUT / "figures"
-plt.rcParams.update({"figure.dpi": 100, "savefig.dpi": 110, "font.size": 9,
-                     "axes.grid": True, "grid.alpha": 0.3})
-pd.set_option("display.precision", 4)
-
-
-def save_table(df, name):
-    text = df.to_csv(index=False, float_format="%.6g")
-    path = TABLES / f"{name}.csv"
-    if not (path.exists() and path.read_text() == text):
-        write_atomic(path, text)
-    return df
-
-
-def save_figure(fig, name):
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", bbox_inches="tight", metadata={"Software": None})
-    path = FIGURES / f"{name}.png"
-    if not (path.exists() and path.read_bytes() == buf.getvalue()):
-        write_atomic(path, buf.getvalue(), mode="wb")
-    plt.show()
+results = ResultsFolder(results_dir)   # tables/ and figures/, written only when changed
+ROOT, OUT, TABLES, FIGURES = results.root, results.out, results.tables, results.figures
+save_table, save_figure = results.save_table, results.save_figure
+ResultsFolder.book_style()
 
 
 t_start = time.perf_counter()

@@ -40,14 +40,17 @@ field_dir = "data/field_i287"    # the recordings folder
 calibration_runs = ["1_7"]       # thesis 4.8 item 4: path 3 (B11) at 20 mph
 heldout_runs = ["1_8"]           # path 3 at 40 mph, not used to fit
 calibration_dt_s = 0.002         # time step of the calibration's runs (grillage_lib.calibrate: 2 ms)
+diagnosis_bridge_file = "data/bridges/i287_span_092ft_calibrated.toml"   # the model diagnosed
 benchmark_dir = "results/benchmark_cases"   # diagnosis cases with sealed answers (truth.json)
-benchmark_cases = 4              # concealed cases to diagnose, the first in name order (-1: all)
-diagnose_field = True            # diagnose the I-287 recordings (about 5 min)
-jobs = 2                         # cases diagnosed in parallel
+# concealed cases diagnosed here (generated when missing; "all" for the 32 of
+# generators/benchmark_cases.py, as `python benchmarks/diagnosis_cases.py` does)
+benchmark_cases = ["case_07", "case_08", "case_20", "case_28", "case_30", "case_32"]
+diagnose_field = True            # diagnose the I-287 recordings (about 4 min)
+jobs = 2                         # cases generated and diagnosed in parallel
 
 # %%
 if quick:
-    benchmark_cases = 0          # the diagnosis takes minutes per case: full build only
+    benchmark_cases = []         # the diagnosis takes minutes per case: full build only
     diagnose_field = False
     calibration_dt_s = 0.004     # half the runs' steps: the quick book only has to run
 
@@ -58,6 +61,10 @@ if quick:
 # %% tags=["hide-input"]
 import importlib.util
 import io
+import json
+import shutil
+import sys
+import tempfile
 import time
 import warnings
 from pathlib import Path
@@ -67,32 +74,13 @@ import numpy as np
 import pandas as pd
 from IPython.display import Markdown, display
 
-from grillage_lib.files.output import write_atomic
+from grillage_lib.files.output import ResultsFolder
 
-ROOT = next(p for p in (Path.cwd(), *Path.cwd().parents) if (p / "pyproject.toml").exists())
-OUT = ROOT / results_dir
-TABLES, FIGURES = OUT / "tables", OUT / "figures"
+results = ResultsFolder(results_dir)   # tables/ and figures/, written only when changed
+ROOT, OUT, TABLES, FIGURES = results.root, results.out, results.tables, results.figures
+save_table, save_figure = results.save_table, results.save_figure
 THESIS = ROOT / "notebooks" / "thesis_tables"
-plt.rcParams.update({"figure.dpi": 100, "savefig.dpi": 110, "font.size": 9,
-                     "axes.grid": True, "grid.alpha": 0.3})
-pd.set_option("display.precision", 4)
-
-
-def save_table(df, name):
-    text = df.to_csv(index=False, float_format="%.6g")
-    path = TABLES / f"{name}.csv"
-    if not (path.exists() and path.read_text() == text):
-        write_atomic(path, text)
-    return df
-
-
-def save_figure(fig, name):
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", bbox_inches="tight", metadata={"Software": None})
-    path = FIGURES / f"{name}.png"
-    if not (path.exists() and path.read_bytes() == buf.getvalue()):
-        write_atomic(path, buf.getvalue(), mode="wb")
-    plt.show()
+ResultsFolder.book_style()
 
 
 def have(module):
@@ -367,64 +355,113 @@ else:
 # `grillage diagnose BRIDGE RECORDINGS` (user guide) locates where model and recordings
 # disagree and names the physics responsible from a library of mechanisms (bearing restraint,
 # barrier participation, composite loss, girder damage, added mass, ...). On the I-287
-# recordings it runs against the thesis-style model; its proof is on cases generated with
-# known missing physics, whose answer is sealed in `truth.json` and read only by the scoring
-# below (`benchmark_dir`).
+# recordings it runs against the calibrated thesis-style model (`diagnosis_bridge_file`): the
+# model an engineer has after section 4.8's calibration, which absorbs the global stiffness
+# into one factor and leaves the rest unexplained. The reconstructed field records hide six
+# mechanisms at once (their README); with that many, the honest verdict may be `unexplained`
+# with a partial explanation, which is scored below against the sealed answer.
 
 # %%
+def truth_rows(truth, found):
+    """Each concealed mechanism against what the diagnosis reported (named or partial)."""
+    got = {m["id"]: m for m in found}
+    rows = []
+    for m in truth.get("mechanisms", []):
+        g = got.get(m["id"])
+        for name, tv in m["parameters"].items():
+            tvv = tv["value"] if isinstance(tv, dict) else tv
+            gv = None if g is None else g["parameters"].get(name)
+            rows.append({"mechanism": m["id"], "parameter": name, "truth": tvv,
+                         "found": gv if g is not None else "not found"})
+    for mid in sorted(set(got) - {m["id"] for m in truth.get("mechanisms", [])}):
+        rows.append({"mechanism": mid, "parameter": "", "truth": "not present", "found": "named"})
+    return pd.DataFrame(rows).astype(str)
+
+
 if have("grillage_lib.diagnosis") and HAVE_FIELD and diagnose_field:
     from grillage_lib.diagnosis import diagnose
 
-    diag = diagnose(ROOT / bridge_file, ROOT / field_dir)
+    diag = diagnose(ROOT / diagnosis_bridge_file, ROOT / field_dir)
     rep = diag.report()
     display(Markdown("```text\n" + diag.text() + "\n```"))
-    mech = pd.DataFrame([{"id": m["id"], **{f"p_{k}": v for k, v in m.get("parameters", {}).items()}}
-                         for m in rep.get("mechanisms", [])])
+    found = rep.get("mechanisms", []) or rep.get("partial_explanation", [])
+    mech = pd.DataFrame([{"id": m["id"], "named": bool(rep.get("mechanisms")),
+                          **{f"p_{k}": v for k, v in m.get("parameters", {}).items()}} for m in found])
     save_table(mech if len(mech) else pd.DataFrame({"id": []}), "table_4_diagnosis_mechanisms")
     fitrows = [{"set": k, "when": w, **rep["fit"][k][w]} for k in ("calibration", "heldout")
                for w in ("before", "after") if k in rep.get("fit", {})]
-    save_table(pd.DataFrame(fitrows), "table_4_diagnosis_fit")
-    display(Markdown(f"Verdict: **{rep['verdict']}**"))
-    display(pd.DataFrame(fitrows))
+    fit = save_table(pd.DataFrame(fitrows), "table_4_diagnosis_fit")
+    display(Markdown(f"Verdict: **{rep['verdict']}**. Noise-normalised fit (1 = noise):"))
+    display(fit)
+    field_truth = json.loads((ROOT / field_dir / "truth.json").read_text())   # scoring only
+    display(Markdown("What the records conceal (the field model's sealed `truth.json`, read "
+                     "here for scoring only) against what the diagnosis "
+                     + ("named" if rep.get("mechanisms") else "gave as its partial explanation")
+                     + " (`table_4_diagnosis_vs_truth.csv`):"))
+    display(save_table(truth_rows(field_truth, found), "table_4_diagnosis_vs_truth"))
 elif not diagnose_field:
     display(Markdown("> Quick mode: the diagnosis of the I-287 recordings runs in the full build only."))
 else:
     pending("The diagnosis of the I-287 recordings", "`grillage_lib.diagnosis`")
 
-# %%
-cases = sorted(p.parent for p in (ROOT / benchmark_dir).glob("*/truth.json")) if (ROOT / benchmark_dir).exists() else []
-n_found = len(cases)
-if benchmark_cases >= 0:
-    cases = cases[:benchmark_cases]
-if cases and have("grillage_lib.diagnosis"):
-    import json
+# %% [markdown]
+# **The proof on concealed cases.** `generators/benchmark_cases.py` makes load tests of two
+# bridges in OpenSeesPy with physics concealed from the model (every mechanism twice, two
+# pairs, two null cases and two decoys outside the library); each is diagnosed here from a
+# copy without its `truth.json` and scored as `benchmarks/diagnosis_cases.py` scores the
+# whole set (verdict, mechanism set, parameters within 10 % or twice the reported standard
+# deviation, held-out noise-normalised RMS at most 1.3).
 
+# %%
+def load_module(name, path):
+    spec = importlib.util.spec_from_file_location(name, ROOT / path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+if benchmark_cases and have("grillage_lib.diagnosis"):
     from joblib import Parallel, delayed
 
     from grillage_lib.diagnosis import diagnose
 
-    def diagnose_case(case):
-        return case.name, diagnose(case / "bridge.toml", case).report()
+    gen = load_module("benchmark_cases", "generators/benchmark_cases.py")
+    scorer = load_module("diagnosis_cases", "benchmarks/diagnosis_cases.py")
+    names = [c.name for c in gen.all_cases()]
+    names = names if benchmark_cases == "all" else [n for n in names if n in benchmark_cases]
+    bdir = ROOT / benchmark_dir
+    missing = [n for n in names if not (bdir / n / "truth.json").exists()]
+    if missing:                                  # made by other code than the diagnosis
+        gen.main(["--out", str(bdir), "--jobs", str(jobs), "--only", *missing])
 
-    reports = dict(Parallel(n_jobs=jobs)(delayed(diagnose_case)(c) for c in cases))
+    def diagnose_blind(name):
+        with tempfile.TemporaryDirectory(prefix="blind_") as tmp:
+            blind = Path(tmp) / name
+            shutil.copytree(bdir / name, blind, ignore=shutil.ignore_patterns(
+                "truth.json", "diagnosis.*", "figures"))
+            t0 = time.perf_counter()
+            res = diagnose(blind / "bridge.toml", blind)
+            return name, res.report(), len(res.runs), len(res.sensors), time.perf_counter() - t0
+
     rows = []
-    for case in cases:
-        got = reports[case.name]
-        truth = json.loads((case / "truth.json").read_text())          # read by the scoring only
-        want = {m["id"] for m in truth.get("mechanisms", [])}
-        have_ids = {m["id"] for m in got.get("mechanisms", [])}
-        rows.append({"case": case.name, "truth_verdict": truth.get("verdict"), "verdict": got["verdict"],
-                     "truth_mechanisms": " ".join(sorted(want)), "found": " ".join(sorted(have_ids)),
-                     "verdict_right": truth.get("verdict") == got["verdict"], "mechanisms_right": want == have_ids})
+    for name, rep, n_runs, n_sens, wall in Parallel(n_jobs=jobs)(delayed(diagnose_blind)(n) for n in names):
+        truth = json.loads((bdir / name / "truth.json").read_text())          # read by the scoring only
+        sc = scorer.score_case(truth, rep)
+        rows.append({"case": name, "runs_x_sensors": f"{n_runs} x {n_sens}",
+                     "truth": scorer.label(truth["verdict"], sc["truth_ids"], truth.get("decoy")),
+                     "diagnosis": scorer.label(rep["verdict"], sc["got_ids"]),
+                     "parameters_right": sc["params"], "heldout_rms_after": sc["heldout_rms"],
+                     "pass": sc["pass"]})
     bench = save_table(pd.DataFrame(rows), "table_4_diagnosis_benchmarks")
-    display(Markdown(f"Concealed cases diagnosed here: {len(bench)} of the {n_found} in `{benchmark_dir}/` "
-                     f"(`benchmark_cases`); verdict right in {int(bench.verdict_right.sum())}, the mechanisms "
-                     f"exactly right in {int(bench.mechanisms_right.sum())}."))
+    display(Markdown(f"Concealed cases diagnosed here: {len(bench)} (`benchmark_cases`); right verdict, "
+                     f"mechanisms and parameters in {int(bench['pass'].sum())} of them. "
+                     "The full set of 32: `python benchmarks/diagnosis_cases.py`."))
     display(bench)
-elif n_found and benchmark_cases == 0:
-    display(Markdown(f"> Quick mode: the {n_found} concealed cases are diagnosed in the full build only."))
+elif not benchmark_cases:
+    display(Markdown("> Quick mode: the concealed cases are diagnosed in the full build only."))
 else:
-    pending("The diagnosis's proof on concealed cases", f"benchmark cases in `{benchmark_dir}/` (with `truth.json`)")
+    pending("The diagnosis's proof on concealed cases", "`grillage_lib.diagnosis`")
 
 # %%
 display(Markdown(f"Chapter 4 ran in {time.perf_counter() - t_start:.1f} s."))

@@ -34,29 +34,19 @@ if quick:
     pass                    # nothing to shrink: this chapter only reads tables
 
 # %% tags=["hide-input"]
-import io
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from IPython.display import Markdown, display
 
-from grillage_lib.files.output import write_atomic
+from grillage_lib.files.output import ResultsFolder
 
-ROOT = next(p for p in (Path.cwd(), *Path.cwd().parents) if (p / "pyproject.toml").exists())
-OUT = ROOT / results_dir
-TABLES = OUT / "tables"
+results = ResultsFolder(results_dir)   # tables/, written only when changed
+ROOT, OUT, TABLES = results.root, results.out, results.tables
+save_table = results.save_table
 INPUTS = ROOT / (inputs_dir or results_dir) / "tables"
 pd.set_option("display.max_colwidth", 200)
-
-
-def save_table(df, name):
-    text = df.to_csv(index=False, float_format="%.6g")
-    path = TABLES / f"{name}.csv"
-    if not (path.exists() and path.read_text() == text):
-        write_atomic(path, text)
-    return df
 
 
 def table(name):

@@ -1,17 +1,17 @@
 """Reading and validating vehicle files (TOML), the contract of the interfaces page.
 
-```toml
-[vehicle]
-name = "HS20"
-model = "moving_force"        # moving_force | sprung_mass | tractor_semitrailer
-source = "AASHTO Standard Specifications, 3.7.4"   # optional provenance text
-gauge = "6 ft"                # optional default for axles that give none
+::
 
-[[axles]]                     # any number for moving_force / sprung_mass; three sets for
-x = "0 ft"                    #   tractor_semitrailer (steer, tractor drive, trailer)
-load = "8 kip"                # static axle load
-gauge = "6 ft"                # "0 ft" = one load on the path line
-```
+    [vehicle]
+    name = "HS20"
+    model = "moving_force"        # moving_force | sprung_mass | tractor_semitrailer
+    source = "AASHTO Standard Specifications, 3.7.4"   # optional provenance text
+    gauge = "6 ft"                # optional default for axles that give none
+
+    [[axles]]                     # any number for moving_force / sprung_mass; three sets for
+    x = "0 ft"                    #   tractor_semitrailer (steer, tractor drive, trailer)
+    load = "8 kip"                # static axle load
+    gauge = "6 ft"                # "0 ft" = one load on the path line
 
 * ``moving_force`` axle: ``x``, ``load``, ``gauge``.
 * ``sprung_mass`` axle (one bounce body per axle, wheels sharing equally): ``sprung_mass``,

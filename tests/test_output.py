@@ -1,0 +1,62 @@
+"""Result writers: atomic, and a rerun that reproduces a file leaves it untouched."""
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+import pytest  # noqa: E402
+
+from grillage_lib.files.output import ResultsFolder, repository_root, write_atomic  # noqa: E402
+
+
+def test_repository_root_found_from_a_subfolder(tmp_path):
+    (tmp_path / "pyproject.toml").write_text("")
+    sub = tmp_path / "notebooks" / "deep"
+    sub.mkdir(parents=True)
+    assert repository_root(sub) == tmp_path.resolve()
+
+
+def test_repository_root_missing_says_what_to_do(tmp_path):
+    with pytest.raises(FileNotFoundError, match="pyproject.toml"):
+        repository_root(tmp_path)
+
+
+def test_table_rewritten_only_when_changed(tmp_path):
+    out = ResultsFolder("res", root=tmp_path)
+    df = pd.DataFrame({"span_ft": [29.0, 69.0], "deflection_in": [0.0233371234, 0.159295]})
+    out.save_table(df, "t")
+    path = tmp_path / "res" / "tables" / "t.csv"
+    text = path.read_text()
+    assert text.splitlines()[1] == "29,0.0233371"          # 6 significant digits
+    os.utime(path, (1_000_000, 1_000_000))
+    out.save_table(df.copy(), "t")                           # same content: untouched
+    assert path.stat().st_mtime == 1_000_000
+    out.save_table(df.assign(deflection_in=[0.1, 0.2]), "t")  # changed: rewritten
+    assert path.stat().st_mtime != 1_000_000
+    assert [p.name for p in path.parent.iterdir()] == ["t.csv"]   # no temporary file left
+
+
+def test_identical_figures_are_identical_bytes(tmp_path):
+    out = ResultsFolder("res", root=tmp_path)
+
+    def draw():
+        fig, ax = plt.subplots()
+        ax.plot([0, 1, 2], [0, 1, 4])
+        return fig
+
+    out.save_figure(draw(), "f", show=False)
+    first = (tmp_path / "res" / "figures" / "f.png").read_bytes()
+    out.save_figure(draw(), "f", show=False)
+    assert (tmp_path / "res" / "figures" / "f.png").read_bytes() == first
+    plt.close("all")
+
+
+def test_write_atomic_leaves_the_old_file_when_writing_fails(tmp_path):
+    path = tmp_path / "a.txt"
+    write_atomic(path, "old")
+    with pytest.raises(TypeError):
+        write_atomic(path, 12345)                 # not str/bytes: the write fails midway
+    assert path.read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt"]
