@@ -25,6 +25,7 @@ import importlib.util
 import json
 import math
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -103,7 +104,9 @@ def main(argv=None):
             if a.regenerate or not (out / c.name / "truth.json").exists()]
     if todo:
         print(f"generating {len(todo)} case(s) into {out} ...", flush=True)
-        gen.main(["--out", str(out), "--jobs", str(a.jobs), "--only", *todo])
+        # as a script: its worker processes import it by path (not as an imported module)
+        subprocess.run([sys.executable, str(ROOT / "generators" / "benchmark_cases.py"),
+                        "--out", str(out), "--jobs", str(a.jobs), "--only", *todo], check=True)
 
     from grillage_lib.diagnosis import diagnose
 

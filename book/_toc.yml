@@ -19,6 +19,7 @@ parts:
       - file: guide/bridge_file
       - file: guide/recordings
       - file: guide/diagnose
+      - file: guide/diagnosis_method
   - caption: Reference
     chapters:
       - file: reference/cli

@@ -442,8 +442,7 @@ def calibration_table(result: CalibrationResult) -> pd.DataFrame:
         "r2_before": result.r2_before, "r2_after": result.r2_after,
         "peak_record_ue": result.peak_record, "peak_before_ue": result.peak_before,
         "peak_after_ue": result.peak_after, "nfev": result.nfev,
-        "simulations": result.n_simulations, "wall_s": result.wall_s,
-        "converged": result.success}])
+        "simulations": result.n_simulations, "converged": result.success}])
 
 
 def write_tables(out_dir=TABLES, result: CalibrationResult | None = None, recordings=None):

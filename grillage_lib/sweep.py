@@ -38,10 +38,11 @@ another study) share their runs.
 **Cache.**  Each run (case x realization) is stored under ``cache/<k[:2]>/<k>.json``, where k is
 the SHA-256 of everything that determines it: the bridge document after the study's change,
 the vehicle, the run settings, the seed and road window, the library version and this module's
-result schema.  Entries are written atomically (temporary file + rename) by the process that
+result schema, and a digest of the engine's source (:func:`engine_digest`).  Entries are written atomically (temporary file + rename) by the process that
 collects the results, so an interrupted sweep leaves complete entries only, and a rerun computes
-exactly the missing ones.  An unreadable entry counts as missing.  The key does not see the
-code itself: bump :data:`SCHEMA` when a change alters the results.  Runs are deterministic; the
+exactly the missing ones.  An unreadable entry counts as missing.  Any change to the engine's
+code thus recomputes the runs (about a minute for the chapter-5 sweep); :data:`SCHEMA` versions
+the stored result format.  Runs are deterministic; the
 process pool and Dask workers run with one BLAS thread, so results agree to the last bit
 between them (an in-process run, ``workers=0``, under a multi-threaded BLAS may differ in the
 last bits of the eigenvectors' sums).
@@ -381,6 +382,26 @@ def _file_digest(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+_ENGINE_DIGEST = None
+
+
+def engine_digest() -> str:
+    """SHA-256 of the library's source and tables (every ``grillage_lib/**/*.py`` and ``*.csv``
+    but the diagnosis package, which no sweep runs): part of every cache key, so a change to the
+    engine invalidates the cached runs by itself (a stale cache cannot outlive the code)."""
+    global _ENGINE_DIGEST
+    if _ENGINE_DIGEST is None:
+        root = Path(__file__).resolve().parent
+        h = hashlib.sha256()
+        files = sorted(p for ext in ("*.py", "*.csv") for p in root.rglob(ext)
+                       if "diagnosis" not in p.relative_to(root).parts
+                       and "__pycache__" not in p.parts)
+        for f in files:
+            h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+        _ENGINE_DIGEST = h.hexdigest()
+    return _ENGINE_DIGEST
+
+
 def apply_doc_change(doc: dict, parameter: str, value, level, options=None) -> dict:
     """A copy of an engineering-form bridge document with one study parameter changed."""
     from .sections import concrete_modulus
@@ -436,7 +457,8 @@ def expand_cases(spec: SweepSpec) -> list:
                 scaling = st.options.get("scaling", "geometric")
                 c = Case(b, st.name, label, value, doc, scale, scaling, speed, rough)
                 c.key = _sha(_canonical({
-                    "schema": SCHEMA, "version": library_version(), "doc": doc,
+                    "schema": SCHEMA, "version": library_version(), "engine": engine_digest(),
+                    "doc": doc,
                     "girder_scale": round(scale, 12), "scaling": scaling if scale != 1 else "",
                     "vehicle": veh_digest, "speed": round(speed, 12), "roughness": rough,
                     "lane": spec.lane, "dt": spec.dt_s, "f_max": spec.f_max_hz,

@@ -63,6 +63,7 @@ import importlib.util
 import io
 import json
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -433,7 +434,8 @@ if benchmark_cases and have("grillage_lib.diagnosis"):
     bdir = ROOT / benchmark_dir
     missing = [n for n in names if not (bdir / n / "truth.json").exists()]
     if missing:                                  # made by other code than the diagnosis
-        gen.main(["--out", str(bdir), "--jobs", str(jobs), "--only", *missing])
+        subprocess.run([sys.executable, str(ROOT / "generators/benchmark_cases.py"), "--out", str(bdir),
+                        "--jobs", str(jobs), "--only", *missing], check=True, capture_output=True)
 
     def diagnose_blind(name):
         with tempfile.TemporaryDirectory(prefix="blind_") as tmp:

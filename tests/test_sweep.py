@@ -422,3 +422,15 @@ def test_quick_fitted_baselines_within_10_percent_of_table_5_3(quick):
     got = {r["span_ft"]: r["ratio"] for r in head["baseline_deflection"]}
     for span in (29, 69, 126, 175):
         assert got[span] == pytest.approx(1.0, abs=0.10)
+
+
+def test_cache_keys_follow_the_engine_source(tmp_path, monkeypatch):
+    # a change to the engine's code must invalidate the cached runs on its own (no hand-kept
+    # schema number): the keys carry a digest of grillage_lib's source and tables
+    text = _spec_text(["span_029ft.toml"], [("d", "deck_thickness", ["9 in"])], realizations=1)
+    spec = S.load_spec(_write_spec(tmp_path, text))
+    digest = S.engine_digest()
+    assert len(digest) == 64 and digest == S.engine_digest()        # stable within a process
+    keys = [c.key for c in S.expand_cases(spec)]
+    monkeypatch.setattr(S, "_ENGINE_DIGEST", "0" * 64)              # as if the code changed
+    assert all(a != b for a, b in zip(keys, (c.key for c in S.expand_cases(spec))))
