@@ -3,6 +3,7 @@
     python benchmarks/diagnosis_cases.py                 # generate what is missing, diagnose, score
     python benchmarks/diagnosis_cases.py --regenerate    # generate every case again
     python benchmarks/diagnosis_cases.py --only case_03 case_17
+    python benchmarks/diagnosis_cases.py --set unseen    # 8 cases on a bridge the 32 never use
 
 Cases go to ``results/benchmark_cases/<case>/`` (generators/benchmark_cases.py). Each is copied
 without its ``truth.json`` into a temporary folder and diagnosed there, so the diagnosis cannot
@@ -92,21 +93,24 @@ def label(verdict, ids, decoy=None):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", default=str(OUT))
+    p.add_argument("--out", default=None, help="default results/benchmark_cases[_unseen]")
     p.add_argument("--only", nargs="*", default=None)
     p.add_argument("--regenerate", action="store_true")
     p.add_argument("--jobs", type=int, default=2, help="processes for the generation")
+    p.add_argument("--set", default="benchmark", choices=("benchmark", "unseen"),
+                   help="the 32 benchmark cases, or 8 on a bridge they never use (126 ft)")
     a = p.parse_args(argv)
-    out = Path(a.out)
+    out = Path(a.out or (OUT if a.set == "benchmark" else OUT.with_name("benchmark_cases_unseen")))
     gen = _generator()
-    cases = [c for c in gen.all_cases() if not a.only or c.name in a.only]
+    cases = [c for c in gen.case_set(a.set) if not a.only or c.name in a.only]
     todo = [c.name for c in cases
             if a.regenerate or not (out / c.name / "truth.json").exists()]
     if todo:
         print(f"generating {len(todo)} case(s) into {out} ...", flush=True)
         # as a script: its worker processes import it by path (not as an imported module)
         subprocess.run([sys.executable, str(ROOT / "generators" / "benchmark_cases.py"),
-                        "--out", str(out), "--jobs", str(a.jobs), "--only", *todo], check=True)
+                        "--out", str(out), "--jobs", str(a.jobs), "--set", a.set, "--only", *todo],
+                       check=True)
 
     from grillage_lib.diagnosis import diagnose
 

@@ -109,6 +109,7 @@ class BridgeSite:
     damage: tuple           # (girder name, first node, last node): an element-aligned segment
     gain_sensor: int        # index into sensors
     drift_sensor: int
+    skew_deg: float = 0.0   # the shipped file's skew replaced by this (an oblique mesh)
 
 
 # I-287: 9 lines S4 S3 B14..B8 at 0, 84, 168, 267, ..., 762 in; paths toward B8 (thesis 4.5).
@@ -140,7 +141,25 @@ S069 = BridgeSite(
                   + [("disp", g, 0.5, "0") for g in ("G1", "G3")]),
     damage=("G4", 11, 13), gain_sensor=2, drift_sensor=14)
 
-SITES = {"i287": I287, "s069": S069}
+# 69 ft with its bearing lines skewed 20 deg (an oblique mesh)
+S069K = BridgeSite(**{**S069.__dict__, "key": "s069k", "skew_deg": 20.0})
+
+# 126 ft: 6 plate-girder lines G1..G6 at 102 in (a bridge the 32 cases never use: the
+# "unseen" set checks that nothing in the diagnosis is tied to the two benchmark bridges)
+S126 = BridgeSite(
+    key="s126", file="data/bridges/span_126ft.toml", vehicle="hs20", vehicle_sprung="hs20_sprung",
+    paths_in=(420.0, 290.0, 160.0), fs_hz=100.0,
+    sensors=tuple([("strain", g, 0.5, "0") for g in ("G1", "G2", "G3", "G4", "G5", "G6")]
+                  + [("strain", g, 0.25, "0") for g in ("G2", "G5")]
+                  + [("strain", "G3", 0.75, "0")]
+                  + [("strain", g, "in:40", "0") for g in ("G1", "G4")]
+                  + [("strain", "G4", 0.5, "web")]
+                  + [("accel", g, 0.5, "0") for g in ("G2", "G5")]
+                  + [("accel", "G3", 0.25, "0")]
+                  + [("disp", g, 0.5, "0") for g in ("G3", "G6")]),
+    damage=("G2", 6, 8), gain_sensor=3, drift_sensor=15)
+
+SITES = {"i287": I287, "s069": S069, "s069k": S069K, "s126": S126}
 
 # runs: (path 1..3, speed mph, direction)
 RUNS_8 = ((1, 10.0, 1), (1, 20.0, 1), (1, 40.0, 1), (2, 20.0, 1), (2, 40.0, 1), (3, 20.0, 1),
@@ -212,6 +231,38 @@ def all_cases() -> list[CaseSpec]:
     return cases
 
 
+def unseen_cases() -> list[CaseSpec]:
+    """Cases on bridges the 32 never use (``--set unseen``): eight on the 126 ft bridge (six
+    mechanisms, a null case and a decoy) and five on the 69 ft bridge skewed 20 deg (four
+    mechanisms and a null case)."""
+    runs = ((1, 15.0, 1), (1, 40.0, 1), (2, 25.0, 1), (3, 20.0, 1), (3, 45.0, 1), (2, 35.0, -1))
+    plan = [("bearing_restraint", 6.0, 1, ""), ("girder_damage", 5.0, 1, "speed"),
+            ("added_mass", 6.0, 1, "offset"), ("composite_loss", 6.0, 1, ""),
+            ("sensor_gain", 6.0, -1, "speed"), ("lateral_offset", 6.0, 1, "")]
+    cases = [CaseSpec(f"unseen_{i + 1:02d}", "s126", (Effect(mid, sev, sign),),
+                      seed=5000 + 17 * i, runs=runs, blank=blank)
+             for i, (mid, sev, sign, blank) in enumerate(plan)]
+    cases.append(CaseSpec("unseen_07", "s126", (), seed=5200, runs=runs, blank="offset"))
+    cases.append(CaseSpec("unseen_08", "s126", (), decoy="soft_bearings", seed=5217, runs=runs))
+    # the 69 ft bridge skewed 20 deg: sensors on the oblique girder lines, deck coordinates
+    plan = [("bearing_restraint", 6.0, 1, ""), ("girder_damage", 6.0, 1, ""),
+            ("diaphragm_stiffness", 6.0, 1, "offset"), ("sensor_gain", 6.0, 1, "")]
+    cases += [CaseSpec(f"unseen_{9 + i:02d}", "s069k", (Effect(mid, sev, sign),),
+                       seed=5300 + 17 * i, runs=RUNS_6, blank=blank)
+              for i, (mid, sev, sign, blank) in enumerate(plan)]
+    cases.append(CaseSpec("unseen_13", "s069k", (), seed=5400, runs=RUNS_6))
+    return cases
+
+
+def case_set(name: str = "benchmark") -> list[CaseSpec]:
+    """``benchmark``: the 32 of :func:`all_cases`; ``unseen``: :func:`unseen_cases`."""
+    if name == "benchmark":
+        return all_cases()
+    if name == "unseen":
+        return unseen_cases()
+    raise ValueError(f"case set: expected 'benchmark' or 'unseen', got {name!r}")
+
+
 def small_cases() -> dict[str, CaseSpec]:
     """Four small, quick cases (69 ft bridge, 4 runs) for the test suite. Their amplitudes are
     fixed (no severity search, to keep the tests fast): each changes the most affected sensor
@@ -235,6 +286,10 @@ def engineer_toml(site: BridgeSite) -> str:
     counted but not their stiffness (the usual design assumption), so that barrier
     participation can be what the model lacks."""
     text = (ROOT / site.file).read_text(encoding="utf-8")
+    if site.skew_deg:
+        text, n = re.subn(r'^skew = "[^"]*"[^\n]*', f'skew = "{site.skew_deg:g} deg"   # benchmark: '
+                          "the shipped bridge with its bearing lines skewed", text, flags=re.M)
+        assert n == 1, site.file
     text = re.sub(r"acts = true[^\n]*", "acts = false                   # benchmark: the "
                   "engineer counts the barriers' mass only", text)
     return ("# Benchmark case: the engineer's model (generators/benchmark_cases.py), from "
@@ -307,7 +362,10 @@ def _sensor_rows(site, bridge, rng):
                 used.add(sid)
                 break
         lo, hi = NOISE[kind]
-        rows.append({"id": sid, "kind": kind, "girder": gname, "k": k, "x": x, "y": g.y_m, "z": z,
+        # x: the deck coordinate (what sensors.csv gives); x_span: along the girder line from
+        # its own bearing (an oblique mesh shifts each line by y tan(skew))
+        rows.append({"id": sid, "kind": kind, "girder": gname, "k": k, "x_span": x,
+                     "x": x + g.y_m * math.tan(bridge.skew_rad), "y": g.y_m, "z": z,
                      "face": "web" if zf == "web" else "bottom_flange",
                      "sigma": float(rng.uniform(lo, hi)), "unit": UNITS[kind][0],
                      "to_si": UNITS[kind][1]})
@@ -493,7 +551,7 @@ def aa_sos(fc, fs_int):
 
 
 def _engine_specs(tr, bridge):
-    return [(s["id"], s["kind"], s["k"], s["x"], s["y"], s["z"]) for s in tr.sensors]
+    return [(s["id"], s["kind"], s["k"], s["x_span"], s["y"], s["z"]) for s in tr.sensors]
 
 
 def engine_histories(tr, bridge, vehicle, road, runs, dt=2e-3):
@@ -503,8 +561,7 @@ def engine_histories(tr, bridge, vehicle, road, runs, dt=2e-3):
     res = []
     fs = tr.site.fs_hz
     for r in runs:
-        veh_len = float(vehicle.wheel_x_m.max())
-        t_cross = (bridge.span_m + veh_len) / r.speed
+        t_cross = _t_cross(bridge, vehicle, r)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             sim = simulate(model, vehicle, r.speed, lane_offset_m=r.lane, road=road, dt_s=dt,
@@ -648,14 +705,22 @@ def _loads_history(grid, X, Y, P):
     return F
 
 
+def _t_cross(bridge, vehicle, run):
+    """Time from arrival until the last axle leaves the span along the run's path (on an
+    oblique mesh the bearing lines at the path's y are shifted by y tan(skew))."""
+    y_far = abs(run.lane) + float(np.max(np.abs(vehicle.wheel_y_m)))
+    return (bridge.span_m + y_far * abs(math.tan(bridge.skew_rad))
+            + float(vehicle.wheel_x_m.max())) / run.speed
+
+
 def _wheel_paths(bridge, vehicle, r, tau):
     wx = vehicle.wheel_x_m
     if r.direction == 1:
         xf = r.speed * tau
         X = xf[:, None] - wx[None, :]
         Y = np.broadcast_to(r.lane + vehicle.wheel_y_m, X.shape)
-    else:
-        xf = bridge.span_m - r.speed * tau
+    else:                        # as simulate: the far bearing line at the path's y
+        xf = bridge.span_m + r.lane * math.tan(bridge.skew_rad) - r.speed * tau
         X = xf[:, None] + wx[None, :]
         Y = np.broadcast_to(r.lane - vehicle.wheel_y_m, X.shape)
     return X, np.ascontiguousarray(Y)
@@ -755,7 +820,7 @@ def _output_rows(tr, bridge):
     rows = []
     for s in tr.sensors:
         if s["kind"] == "strain":
-            g = GirderGauge(model, s["k"], s["x"])
+            g = GirderGauge(model, s["k"], s["x_span"])
             rows.append(g.vector * (bridge.girders[s["k"]].z_na_m - s["z"]) / g.EI)
         else:
             rows.append(point_vector(model.grid, s["x"], s["y"]))
@@ -767,7 +832,7 @@ def opensees_histories(tr, run):
     b = tr.bridge
     model, R = _output_rows(tr, b)
     veh = tr.vehicle
-    t_cross = (b.span_m + float(veh.wheel_x_m.max())) / run.speed
+    t_cross = _t_cross(b, veh, run)
     t_end = t_cross + run.t_post + 0.05
     if veh.is_dynamic:
         with warnings.catch_warnings():
@@ -840,7 +905,7 @@ def acquire(tr, run, tau, Ys, rng):
     fs = tr.site.fs_hz
     fc = 0.4 * fs
     veh = tr.vehicle
-    t_cross = (tr.bridge.span_m + float(veh.wheel_x_m.max())) / run.speed
+    t_cross = _t_cross(tr.bridge, veh, run)
     T = run.t_pre + t_cross + run.t_post
     n_rec = int(T * fs)
     t_rec = np.arange(n_rec) / fs
@@ -942,8 +1007,7 @@ concealed (in the sealed `truth.json`, read by the scorer only).
 
 
 def _max_reaction(tr, model, q, node):
-    tau = np.arange(0, int(math.ceil(((tr.bridge.span_m + float(tr.vehicle.wheel_x_m.max()))
-                                       / q.speed) / DT_S)) + 1) * DT_S
+    tau = np.arange(0, int(math.ceil(_t_cross(tr.bridge, tr.vehicle, q) / DT_S)) + 1) * DT_S
     X, Y = _wheel_paths(tr.bridge, tr.vehicle, q, tau)
     Fq = _loads_history(model.grid, X, Y, np.broadcast_to(tr.vehicle.wheel_static_n, X.shape))
     return float(_bearing_reaction(model, Fq, node).max())
@@ -1034,8 +1098,10 @@ def main(argv=None):
     p.add_argument("--out", default=str(ROOT / "results" / "benchmark_cases"))
     p.add_argument("--only", nargs="*", default=None, help="case names (case_01 ...)")
     p.add_argument("--jobs", type=int, default=1)
+    p.add_argument("--set", default="benchmark", choices=("benchmark", "unseen"),
+                   help="the 32 benchmark cases, or 8 on a bridge they never use")
     a = p.parse_args(argv)
-    cases = [c for c in all_cases() if not a.only or c.name in a.only]
+    cases = [c for c in case_set(a.set) if not a.only or c.name in a.only]
     Path(a.out).mkdir(parents=True, exist_ok=True)
     if a.jobs > 1:
         from joblib import Parallel, delayed

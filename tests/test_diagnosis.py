@@ -118,7 +118,15 @@ def test_zero_and_noise_from_the_pre_arrival_record():
 
 
 # ------------------------------------------------------------------ the model against OpenSees
-def test_forward_model_agrees_with_opensees(gen):
+@pytest.mark.parametrize("site,run", [
+    ("s069", (1, 40.0, 1)),
+    ("s069k", (1, 10.0, 1)),            # the 69 ft bridge skewed 20 deg (an oblique mesh)
+    pytest.param("s069k", (2, 30.0, -1), marks=pytest.mark.xfail(
+        strict=True, reason="known: skewed, toward -x, the web gauge differs by 0.61 % of its "
+        "peak (0.075 noise SD), above EPS_MODEL = 0.5 %; consistent vs lumped mass on an oblique "
+        "mesh; see the diagnosis method page")),
+])
+def test_forward_model_agrees_with_opensees(gen, site, run):
     """The diagnosis's model (modal + static correction + anti-alias filter) against the
     generator's OpenSees truth of the same run (no noise): the largest difference of any
     strain or deflection under 0.5 % of its peak, the model-form floor EPS_MODEL the verdict
@@ -126,16 +134,16 @@ def test_forward_model_agrees_with_opensees(gen):
     import scipy.signal as ss
     from grillage_lib.diagnosis.select import EPS_MODEL
 
-    spec = gen.CaseSpec("x", "s069", (), seed=5, runs=((1, 40.0, 1),))
+    spec = gen.CaseSpec("x", site, (), seed=5, runs=(run,))
     tr = gen.build_truth(spec)
     r = tr.runs[0]
     tau, Ys = gen.opensees_histories(tr, r)
     aa = 0.4 * tr.site.fs_hz
     Yf = ss.sosfilt(gen.aa_sos(aa, 1 / gen.DT_S), Ys, axis=0)
-    sens = [SensorSpec(s["id"], s["kind"], s["k"], s["x"], s["y"], s["z"], s["to_si"], s["unit"])
+    sens = [SensorSpec(s["id"], s["kind"], s["k"], s["x_span"], s["y"], s["z"], s["to_si"], s["unit"])
             for s in tr.sensors]
     fw = Forward(sens, aa, {"r": aa})
-    resp = fw.response(tr.bridge, (), "r", RunSetting(tr.vehicle, r.speed, r.lane, 1),
+    resp = fw.response(tr.bridge, (), "r", RunSetting(tr.vehicle, r.speed, r.lane, r.direction),
                        r.t_post + 0.1)
     tk = np.arange(0, tau[-1], 1 / tr.site.fs_hz)
     Pm, _ = sample(resp, tk)
