@@ -173,7 +173,10 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         prob.refine_kinematics(base, r)
         r.arrival, arr_sd[r.id] = prob.fit_arrival(base, r)
         veh = vehicles[r.id]
-        r.t_cross = (b.span_m + float(veh.wheel_x_m.max())) / prob.setting(base, r).speed
+        # until the last axle leaves the span (an oblique mesh: the far bearing line runs
+        # across the deck, as Forward.response has it)
+        r.t_cross = (b.span_m + float(veh.wheel_x_m.max()) + abs(math.tan(b.skew_rad))
+                     * (b.right_edge_m - b.left_edge_m)) / prob.setting(base, r).speed
     f1 = fw.first_frequency(b, base.bkey)
     f_qs = 0.5 * f1
     noise.qs_fraction = qs_noise_fraction(runs, noise, f_qs)

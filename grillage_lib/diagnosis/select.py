@@ -328,6 +328,32 @@ class Problem:
                 run.arrival, run.dspeed, run.dlane = keep
                 run.dspeed = float(np.clip(run.dspeed_free, -run.speed_prec, run.speed_prec))
                 run.dlane = float(np.clip(run.dlane_free, -run.lane_prec, run.lane_prec))
+        if run.speed_prec > 0 and not run.speed_blank:
+            self._scan_logged_speed(state, run)
+
+    def _arrival_chi2(self, state, run, **kw):
+        """(chi-square of the whole record, arrival) with the arrival re-fitted."""
+        resp = self.response(state, run, **kw)
+        t_a, _ = _refine_sum(run, resp, self.noise.sigma, run.zero, run.arrival, state.gains, None)
+        P, _ = resp.at(run.t - t_a)
+        R = (run.Y - run.zero[None, :] - P * state.gains) / self.noise.sigma[None, :]
+        return float(np.nansum(R ** 2)), t_a
+
+    def _scan_logged_speed(self, state, run):
+        """A logged speed's error within the notes' precision by a bounded 1-D search (Brent),
+        the arrival re-fitted at each trial; kept where it lowers the chi-square. The linear
+        steps above can stall or overshoot here: sharp axle-entry transients (strong on an
+        oblique mesh, where each wheel crosses the bearing line on its own) make the residual
+        far from linear in the speed, while a 0.5 % speed error shifts the last transients by
+        tens of milliseconds."""
+        c0, _ = self._arrival_chi2(state, run)
+        p = run.speed_prec
+        res = minimize_scalar(lambda d: self._arrival_chi2(state, run, dspeed=d)[0],
+                              bounds=(-p, p), method="bounded",
+                              options={"xatol": p / 40, "maxiter": 14})
+        if res.fun < c0:
+            run.dspeed = float(res.x)
+            _, run.arrival = self._arrival_chi2(state, run)
 
     def common_kinematic(self, runs, what):
         """A speed factor (or path offset, m) common to the logged runs, from their free
