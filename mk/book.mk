@@ -63,7 +63,7 @@ $(MATHJAX):
 $(BOOK_EXEC)/%.ipynb: notebooks/%.py book/_tools/run_notebook.py $(BOOK_LIB) | book-env
 	$(BOOK_PY) book/_tools/run_notebook.py $< --executed $@ --results-dir $(BOOK_RES) $(BOOK_FLAGS)
 
-$(BOOK_EXEC)/ch2_criteria.ipynb: $(wildcard data/criteria/*)
+$(BOOK_EXEC)/ch2_criteria.ipynb: $(wildcard data/criteria/* data/bridges/* data/vehicles/*)
 $(BOOK_EXEC)/ch3_model.ipynb: $(wildcard data/bridges/* data/vehicles/*)
 $(BOOK_EXEC)/ch4_calibration.ipynb: $(filter data/field_i287/% data/bridges/% data/vehicles/% data/benchmarks/%,$(BOOK_DATA)) $(wildcard notebooks/thesis_tables/* results/benchmark_cases/*/truth.json)
 $(BOOK_EXEC)/ch5_sweeps.ipynb: $(BOOK_DATA) $(wildcard notebooks/thesis_tables/*)
