@@ -306,7 +306,11 @@ def coarse_arrival(run: RunData, resp, sig, zero) -> float:
 
 def refine_arrival(run: RunData, resp, sig, zero, t_a: float, iters: int = 6,
                    gains=None, drift=None) -> tuple[float, float]:
-    """Gauss-Newton on the continuous shift; returns (t_a, its standard deviation)."""
+    """Gauss-Newton on the continuous shift; returns (t_a, its standard deviation).
+
+    ``resp`` is a :class:`~.forward.SimResponse` or any object with ``at(t_rel) -> (P, dP)``
+    (a sum of responses)."""
+    at = resp.at if hasattr(resp, "at") else (lambda t_rel: sample(resp, t_rel))
     W = _weights(sig)
     Yz = run.Y - zero[None, :]
     if drift is not None:
@@ -315,7 +319,7 @@ def refine_arrival(run: RunData, resp, sig, zero, t_a: float, iters: int = 6,
     g = np.ones(Yz.shape[1]) if gains is None else gains
     sd = float("nan")
     for _ in range(iters):
-        P, dP = sample(resp, run.t - t_a)
+        P, dP = at(run.t - t_a)
         r = np.where(ok, Yz - g * P, 0.0)
         d = np.where(ok, g * dP, 0.0)        # d r / d t_a = + dP
         num = float(np.sum(W * np.sum(r * d, axis=0)))

@@ -52,7 +52,7 @@ from ..grid import GIRDER
 from ..loads import point_operator
 from . import mechanisms as MM
 from .forward import RunSetting, sample
-from .locate import lowpass
+from .locate import lowpass, refine_arrival
 
 A_MIN = 1.0
 EPS_PRIOR = 0.2              # share of a prior-based mechanism's own effect it is trusted to
@@ -272,13 +272,7 @@ class Problem:
         return best[1]
 
     def _chi2_at(self, state, run, **kw):
-        from .locate import coarse_arrival
-        resp = self.response(state, run, **kw)
-        t0 = coarse_arrival(run, resp.parts[0][0], self.noise.sigma, run.zero)
-        t_a, _ = _refine_sum(run, resp, self.noise.sigma, run.zero, t0, state.gains, None)
-        P, _ = resp.at(run.t - t_a)
-        R = (run.Y - run.zero[None, :] - P * state.gains) / self.noise.sigma[None, :]
-        return float(np.nansum(R ** 2))          # the whole record: the same samples always
+        return self._arrival_chi2(state, run, coarse=True, **kw)[0]
 
     def refine_kinematics(self, state, run, iters=2):
         """Arrival, and speed and path within the notes' precision (bounded linear least
@@ -331,10 +325,15 @@ class Problem:
         if run.speed_prec > 0 and not run.speed_blank:
             self._scan_logged_speed(state, run)
 
-    def _arrival_chi2(self, state, run, **kw):
-        """(chi-square of the whole record, arrival) with the arrival re-fitted."""
+    def _arrival_chi2(self, state, run, coarse=False, **kw):
+        """(chi-square of the whole record, arrival) with the arrival re-fitted, from the
+        run's current arrival or (``coarse``) from a coarse search. The whole record: the
+        same samples for every trial."""
+        from .locate import coarse_arrival
         resp = self.response(state, run, **kw)
-        t_a, _ = _refine_sum(run, resp, self.noise.sigma, run.zero, run.arrival, state.gains, None)
+        t0 = (coarse_arrival(run, resp.parts[0][0], self.noise.sigma, run.zero) if coarse
+              else run.arrival)
+        t_a, _ = _refine_sum(run, resp, self.noise.sigma, run.zero, t0, state.gains, None)
         P, _ = resp.at(run.t - t_a)
         R = (run.Y - run.zero[None, :] - P * state.gains) / self.noise.sigma[None, :]
         return float(np.nansum(R ** 2)), t_a
@@ -375,28 +374,8 @@ class Problem:
 
 
 def _refine_sum(run, resp, sig, zero, t_a, gains=None, drift=None, iters=6):
-    """Gauss-Newton on the arrival for a (sum) response."""
-    W = 1.0 / sig ** 2
-    Yz = run.Y - zero[None, :]
-    if drift is not None:
-        Yz = Yz - drift
-    ok = np.isfinite(Yz)
-    g = np.ones(Yz.shape[1]) if gains is None else gains
-    sd = float("nan")
-    for _ in range(iters):
-        P, dP = resp.at(run.t - t_a)
-        r = np.where(ok, Yz - g * P, 0.0)
-        d = np.where(ok, g * dP, 0.0)
-        num = float(np.sum(W * np.sum(r * d, axis=0)))
-        den = float(np.sum(W * np.sum(d * d, axis=0)))
-        if den <= 0:
-            break
-        step = float(np.clip(-num / den, -2.0 / run.fs, 2.0 / run.fs))
-        t_a += step
-        sd = 1.0 / math.sqrt(den)
-        if abs(step) < 1e-6 / run.fs:
-            break
-    return t_a, sd
+    """Gauss-Newton on the arrival for a (sum) response (:func:`.locate.refine_arrival`)."""
+    return refine_arrival(run, resp, sig, zero, t_a, iters=iters, gains=gains, drift=drift)
 
 
 # ====================================================================== the fit
