@@ -138,7 +138,8 @@ PARAMETERS = {p.name: p for p in [
               "5.4.2.4-1 (E = 33000 K1 wc^1.5 sqrt(f'c)); the study's fc (default 4 ksi)"),
     Parameter("girder_size", "ratio", "girders",
               "girder size change (\"-30 %\"): every girder section scaled about its bottom "
-              "face (see scale_girders; the study's scaling = geometric | depth | web)"),
+              "face (see scale_girders; the study's scaling = geometric | depth | web, and for "
+              "geometric a thickness_exponent)"),
     Parameter("damping", "ratio", "doc", "damping ratio (damping.ratio)"),
     Parameter("speed", "speed", "run", "vehicle speed"),
     Parameter("roughness", None, "run", "ISO 8608 roughness class, or none"),
@@ -193,7 +194,8 @@ _SWEEP_KEYS = {"name", "description", "vehicle", "speed", "roughness", "realizat
                "first_seed", "lane", "dt", "f_max", "accel_lowpass", "free_vibration",
                "approach", "tables", "tables_dir", "notes"}
 _BRIDGE_KEYS = {"file", "label", "span_ft", "notes"}
-_STUDY_KEYS = {"name", "parameter", "levels", "labels", "fc", "scaling", "baseline", "notes"}
+_STUDY_KEYS = {"name", "parameter", "levels", "labels", "fc", "scaling", "thickness_exponent",
+               "baseline", "notes"}
 
 
 def _check(table, allowed, file, where):
@@ -306,6 +308,15 @@ def spec_from_dict(doc: dict, path=None) -> SweepSpec:
                 raise InputError(file, f"{where}.scaling", " or ".join(GIRDER_SCALINGS),
                                  s["scaling"])
             opts["scaling"] = s["scaling"]
+        if "thickness_exponent" in s:
+            a = s["thickness_exponent"]
+            if (par != "girder_size" or opts.get("scaling", "geometric") != "geometric"
+                    or isinstance(a, bool) or not isinstance(a, (int, float))
+                    or not 0.5 <= a <= 3.0):
+                raise InputError(file, f"{where}.thickness_exponent",
+                                 "a number from 0.5 to 3 (the plate thicknesses scale as "
+                                 "s^a), in a girder_size study with the geometric scaling", a)
+            opts["thickness_exponent"] = float(a)
         labels = [str(x) for x in labels]
         baseline = s.get("baseline")
         if baseline is not None and str(baseline) not in labels:
@@ -368,6 +379,7 @@ class Case:
     speed_m_s: float
     roughness: str
     key: str = ""             # hash of the model and run (without the seed)
+    thickness_exponent: float = 1.0   # girder_size, geometric: plate thicknesses x s^a
 
 
 def _canonical(obj) -> str:
@@ -455,11 +467,14 @@ def expand_cases(spec: SweepSpec) -> list:
                 elif p.name == "roughness":
                     rough = _roughness(level, None, "level")
                 scaling = st.options.get("scaling", "geometric")
-                c = Case(b, st.name, label, value, doc, scale, scaling, speed, rough)
+                a = st.options.get("thickness_exponent", 1.0)
+                c = Case(b, st.name, label, value, doc, scale, scaling, speed, rough,
+                         thickness_exponent=a)
+                reading = scaling if a == 1.0 else f"{scaling} t^{a:.12g}"
                 c.key = _sha(_canonical({
                     "schema": SCHEMA, "version": library_version(), "engine": engine_digest(),
                     "doc": doc,
-                    "girder_scale": round(scale, 12), "scaling": scaling if scale != 1 else "",
+                    "girder_scale": round(scale, 12), "scaling": reading if scale != 1 else "",
                     "vehicle": veh_digest, "speed": round(speed, 12), "roughness": rough,
                     "lane": spec.lane, "dt": spec.dt_s, "f_max": spec.f_max_hz,
                     "lowpass": spec.accel_lowpass_hz, "free": spec.free_vibration_s,
@@ -522,10 +537,15 @@ def _design_over_plates(doc, section, file=None):
     return 1.0, 1.0
 
 
-def _scaled_plates(p, s, scaling):
+def _scaled_plates(p, s, scaling, thickness_exponent=1.0):
     bf, tf, hw, tw, bb, tb = p
-    if scaling == "geometric":            # every dimension x s: the section's shape kept
-        return tuple(v * s for v in p)
+    if scaling == "geometric":            # widths and depth x s, plate thicknesses x s^a
+        a = thickness_exponent
+        if a == 1.0:                      # every dimension x s: the section's shape kept
+            return tuple(v * s for v in p)
+        t = s ** a
+        d = tf + hw + tb                  # the steel depth still x s exactly (Table 5.12)
+        return (bf * s, tf * t, d * s - (tf + tb) * t, tw * t, bb * s, tb * t)
     if scaling == "depth":                # vertical dimensions x s, widths and web kept
         return (bf, tf * s, hw * s, tw, bb, tb * s)
     if scaling == "web":                  # flange plates kept, the web deepened
@@ -534,7 +554,8 @@ def _scaled_plates(p, s, scaling):
     raise ValueError(f"scaling: expected one of {GIRDER_SCALINGS}, got {scaling!r}")
 
 
-def scale_girders(doc: dict, bridge, s: float, scaling: str = "geometric", file=None):
+def scale_girders(doc: dict, bridge, s: float, scaling: str = "geometric", file=None,
+                  thickness_exponent: float = 1.0):
     """The bridge with every girder's size changed by the factor ``s`` (1 + the study level).
 
     Thesis 5.5 changes the "girder size" by -30 % .. +30 %; its Table 5.12 span-to-depth
@@ -543,7 +564,11 @@ def scale_girders(doc: dict, bridge, s: float, scaling: str = "geometric", file=
     ``data/sweeps/ch5.toml``); three readings are offered:
 
     * ``geometric`` (default): every plate dimension x s, the section's shape kept -- steel
-      area and mass x s^2, steel I and J x s^4, centroid height x s;
+      area and mass x s^2, steel I and J x s^4, centroid height x s.  With
+      ``thickness_exponent`` a != 1 the widths and the steel depth still scale by s but the
+      plate thicknesses by s^a (the web depth takes up the rest of the depth): area and mass
+      about x s^(1+a), I_steel about x s^(3+a) -- a one-parameter family through the
+      geometric reading, fitted to Table 5.9 by :func:`girder_size_readings`;
     * ``depth``: the section stretched vertically (flange thicknesses and web depth x s) --
       area x s, I_steel x s^3, J_flanges x s^3;
     * ``web``: flange plates kept, the web deepened to the new depth.
@@ -562,7 +587,8 @@ def scale_girders(doc: dict, bridge, s: float, scaling: str = "geometric", file=
     def plate_doc(factor):
         d = copy.deepcopy(doc)
         for k, gl in enumerate(d["girder_lines"]):
-            p = _scaled_plates(_plates_of(doc, gl["section"], file), factor, scaling)
+            p = _scaled_plates(_plates_of(doc, gl["section"], file), factor, scaling,
+                               thickness_exponent)
             gl["section"] = dict(zip(
                 ("top_flange_width", "top_flange_thickness", "web_depth", "web_thickness",
                  "bottom_flange_width", "bottom_flange_thickness"),
@@ -625,12 +651,25 @@ def _lane_y(bridge, lane: str) -> float:
     return parse_quantity(lane, "length", field="sweep.lane")
 
 
-def _case_results(payload, bridge, model, vehicle) -> dict:
-    """Case-level quantities: frequencies, static deflection, LRFD, Wright-Walker."""
+def static_worst_deflection(model, vehicle, lane_y_m: float, n_positions: int = 97):
+    """The vehicle's static axle loads moved along the lane (centre line at ``lane_y_m``) in
+    ``n_positions`` steps from the first axle on the near bearing to the last on the far one:
+    the most negative midspan deflection (m) of any girder line, and that line (0-based)."""
     import scipy.sparse.linalg as spla
 
-    from . import criteria as C
     from .loads import wheel_load_vector
+    bridge = model.bridge
+    wx, wy, P = vehicle.wheel_x_m, lane_y_m + vehicle.wheel_y_m, vehicle.wheel_static_n
+    xs = np.linspace(0.0, bridge.span_m + wx.max(), n_positions)
+    F = np.column_stack([model.reduce(wheel_load_vector(model.grid, x - wx, wy, P)) for x in xs])
+    W = _midspan_rows(model) @ spla.splu(model.K.tocsc()).solve(F)   # (girders, positions)
+    k, j = np.unravel_index(np.argmin(W), W.shape)
+    return float(W[k, j]), int(k)
+
+
+def _case_results(payload, bridge, model, vehicle) -> dict:
+    """Case-level quantities: frequencies, static deflection, LRFD, Wright-Walker."""
+    from . import criteria as C
     from .dynamics import _modes_below
     from .modal import solve_modes
     # the modes the runs use (cached on the model); at least three for the report
@@ -638,13 +677,7 @@ def _case_results(payload, bridge, model, vehicle) -> dict:
     if len(f) < 3:
         f = solve_modes(model, 3).frequencies_hz
     y = _lane_y(bridge, payload["lane"])
-    wx, wy, P = vehicle.wheel_x_m, y + vehicle.wheel_y_m, vehicle.wheel_static_n
-    xs = np.linspace(0.0, bridge.span_m + wx.max(), 97)
-    F = np.column_stack([model.reduce(wheel_load_vector(model.grid, x - wx, wy, P)) for x in xs])
-    U = spla.splu(model.K.tocsc()).solve(F)
-    W = _midspan_rows(model) @ U                        # (girders, positions)
-    k, j = np.unravel_index(np.argmin(W), W.shape)
-    static = float(W[k, j])
+    static, k = static_worst_deflection(model, vehicle, y)
     # whole-section stiffness and mass (with full-length modifiers at midspan)
     EI = 0.0
     for gk, g in enumerate(bridge.girders):
@@ -686,7 +719,8 @@ def _build(payload):
     bridge = bridge_from_dict(payload["doc"], file)
     if payload["girder_scale"] != 1.0:
         bridge = scale_girders(payload["doc"], bridge, payload["girder_scale"],
-                               payload["scaling"], file)
+                               payload["scaling"], file,
+                               payload.get("thickness_exponent", 1.0))
     model = assemble(bridge)
     caseres = _case_results(payload, bridge, model, payload["vehicle"])
     if len(_MODEL_CACHE) >= 4:
@@ -887,7 +921,8 @@ def run_sweep(spec, *, out=None, scheduler=None, cache_dir=None, workers=None,
         c = unique[ck]
         payloads.append({
             "case_key": ck, "doc": c.doc, "file": str(c.bridge.file),
-            "girder_scale": c.girder_scale, "scaling": c.scaling, "vehicle": vehicle,
+            "girder_scale": c.girder_scale, "scaling": c.scaling,
+            "thickness_exponent": c.thickness_exponent, "vehicle": vehicle,
             "speed_m_s": c.speed_m_s, "roughness": c.roughness, "lane": spec.lane,
             "dt_s": spec.dt_s, "f_max_hz": spec.f_max_hz, "lowpass_hz": spec.accel_lowpass_hz,
             "free_vibration_s": spec.free_vibration_s, "approach_m": spec.approach_m,
@@ -1062,6 +1097,80 @@ def fit_stiffness_factor(spec, bridge, target_deflection_in: float, *, tol: floa
             return f, mean, it
         f *= ratio
     return f, mean, max_iter
+
+
+def _reading_label(scaling: str, thickness_exponent: float) -> str:
+    if scaling == "geometric" and thickness_exponent != 1.0:
+        return f"geometric, t x s^{thickness_exponent:g}"
+    return scaling
+
+
+def _reading_task(doc, file, span_ft, lane, vehicle, levels, scaling, exponent):
+    from .assembly import assemble
+    from .files.bridge_file import bridge_from_dict
+    bridge = bridge_from_dict(doc, file)
+    y = _lane_y(bridge, lane)
+    base, _ = static_worst_deflection(assemble(bridge), vehicle, y)
+    rows = []
+    for label, value in levels:
+        b = scale_girders(doc, bridge, 1.0 + value, scaling, file, exponent)
+        w, _ = static_worst_deflection(assemble(b), vehicle, y)
+        rows.append({"reading": _reading_label(scaling, exponent), "scaling": scaling,
+                     "thickness_exponent": exponent, "span_ft": span_ft, "level": label,
+                     "static_deflection_in": w / IN, "change_pct": 100.0 * (w / base - 1.0)})
+    return rows
+
+
+def girder_size_readings(spec, readings, *, study: str = "girder_size", workers=None):
+    """How each reading of "girder size" reproduces thesis Table 5.9's deflection changes.
+
+    ``readings``: (scaling, thickness_exponent) pairs (see :func:`scale_girders`).  For every
+    bridge of the spec and every non-baseline level of its ``study``: the change of the static
+    worst-girder midspan deflection under the spec's vehicle (:func:`static_worst_deflection`,
+    which the coupled 30-profile means follow to about a percentage point).  Returns
+    ``(per_span, summary)``: the per-span changes, and per reading the mean change over the
+    bridges at each level beside thesis Table 5.11's, with ``score`` = the sum over the levels
+    of the squared log ratio (1 + ours) / (1 + thesis's), the measure the roughness class was
+    chosen by (smaller is better).
+    """
+    import pandas as pd
+    from joblib import Parallel, delayed
+
+    from .files.vehicle_file import load_vehicle
+    if isinstance(spec, (str, Path)):
+        spec = load_spec(spec)
+    st = next((x for x in spec.studies if x.name == study), None)
+    if st is None or st.parameter != "girder_size":
+        raise ValueError(f"study: expected the name of a girder_size study of the spec, "
+                         f"got {study!r}")
+    vehicle = load_vehicle(spec.vehicle_file)
+    p = PARAMETERS["girder_size"]
+    levels = [(lab, _level_value(p, lv)) for lv, lab in zip(st.levels, st.labels)
+              if _level_value(p, lv) != 0.0]
+    tasks = [(b.doc, str(b.file), b.span_ft, spec.lane, vehicle, levels, sc, float(a))
+             for sc, a in readings for b in spec.bridges]
+    n_jobs = workers if workers is not None else min(len(tasks), os.cpu_count() or 1)
+    out = Parallel(n_jobs=max(n_jobs, 1))(delayed(_reading_task)(*t) for t in tasks)
+    per_span = pd.DataFrame([r for rows in out for r in rows])
+    th = THESIS_CH5_AVERAGES["5.11"]
+    thesis = {lab: thesis_number(c[0]) for lab, c in zip(th["levels"], th["cells"])
+              if c[0] != "-"}
+    summary = []
+    for (reading, sc, a), d in per_span.groupby(["reading", "scaling", "thickness_exponent"],
+                                                sort=False):
+        row = {"reading": reading, "scaling": sc, "thickness_exponent": a}
+        logs = []
+        for lab, _ in levels:
+            m = float(d[d["level"] == lab]["change_pct"].mean())
+            row[f"mean_change_{lab}"] = m
+            if lab in thesis:
+                row[f"thesis_{lab}"] = thesis[lab]
+                logs.append(math.log1p(m / 100.0) - math.log1p(thesis[lab] / 100.0))
+        row["score"] = float(np.sum(np.square(logs)))
+        summary.append(row)
+    summary = pd.DataFrame(summary)
+    summary["best"] = summary["score"] == summary["score"].min()
+    return per_span, summary
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1560,6 +1669,7 @@ accelerations in in/s^2; changes in per cent of the study's design level.
 | `ch5_thesis_coverage.csv` | whether the thesis's single-profile acceleration lies in our single-profile 95 % prediction interval, on which side it falls otherwise, and why (`reason`) |
 | `ch5_conclusions.csv` | each conclusion of thesis 6.2: does it hold on the thesis's numbers, on our single profile, on our means (roughness noise averaged out), with the evidence |
 | `ch5_summary.json` | the headline figures: baseline deflections against Table 5.3, coverage, the -30 % girder-size change, the density effect |
+| `ch5_girder_size_readings.csv` | (written by chapter 5's notebook, `grillage_lib.sweep.girder_size_readings`) how each reading of "girder size" reproduces Table 5.11's mean deflection changes, and the exponent the sweep uses |
 """
 
 

@@ -243,7 +243,51 @@ xy_plot("deck_density", "Figure 5.10: deck density, deflection vs acceleration",
 # ## 5.5 Girder size: Tables 5.9-5.12, Figures 5.11-5.15
 #
 # Table 5.12 gives each variant's span-to-depth ratio; the thesis's columns are its design
-# ratio divided by (1 + size change), which is how the sweep scales the girders.
+# ratio divided by (1 + size change), so the steel depth scales by s = 1 + change. The text
+# does not say how the rest of the section follows, so the reading is taken from the
+# deflection changes of Table 5.9: widths and depth x s, plate thicknesses x s^a, with the
+# one exponent a that best reproduces Table 5.11's mean changes at all six levels (static
+# worst-girder deflections, which the coupled means follow to about a point; score = sum of
+# squared log ratios). a = 1 keeps the section's shape; two other readings are shown for
+# contrast: the section stretched vertically, and a deeper web with the flanges kept.
+
+# %%
+from grillage_lib.sweep import girder_size_readings
+
+gs_study = next(st_ for st_ in spec.studies if st_.parameter == "girder_size")
+spec_exponent = gs_study.options.get("thickness_exponent", 1.0)
+exponents = [spec_exponent] if quick else [round(a_, 2) for a_ in np.arange(1.0, 2.001, 0.1)]
+readings = [("geometric", a_) for a_ in sorted(set(exponents) | {1.0})] + [("depth", 1.0), ("web", 1.0)]
+gs_per_span, gs_readings = girder_size_readings(spec, readings, study=gs_study.name, workers=workers)
+save_table(gs_readings, "ch5_girder_size_readings")
+best = gs_readings.loc[gs_readings["score"].idxmin()]
+display(gs_readings[["reading"] + [c_ for c_ in gs_readings.columns if c_.startswith(("mean_change", "thesis_"))]
+                    + ["score"]].round(3))
+display(Markdown(f"Best reading: **{best['reading']}** (score {best['score']:.4f}); the sweep uses "
+                 f"a = {spec_exponent:g}."
+                 + ("" if quick or best["thickness_exponent"] == spec_exponent and best["scaling"] == "geometric"
+                    else " **The spec's exponent is not the best on this grid: refit it.**")))
+
+# %%
+geo = gs_readings[gs_readings["scaling"] == "geometric"].sort_values("thickness_exponent")
+lv_cols = [c_ for c_ in gs_readings.columns if c_.startswith("mean_change_")]
+lv_x = [level_x(c_.removeprefix("mean_change_")) for c_ in lv_cols]
+fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9.0, 3.6))
+ax1.plot(geo["thickness_exponent"], geo["score"], "o-")
+ax1.axvline(spec_exponent, color="C3", ls=":", lw=1, label=f"used: a = {spec_exponent:g}")
+ax1.set(xlabel="thickness exponent a (t x s$^a$)", ylabel="score (sum of squared log ratios)",
+        title="Reading 'girder size' from Table 5.9")
+ax1.legend(fontsize=7)
+th_row = gs_readings.iloc[0]
+ax2.plot(lv_x, [th_row[c_.replace("mean_change_", "thesis_")] for c_ in lv_cols], "kx--", label="thesis, Table 5.11")
+for _, r_ in gs_readings.iterrows():
+    if r_["scaling"] != "geometric" or r_["thickness_exponent"] in (1.0, spec_exponent):
+        ax2.plot(lv_x, [r_[c_] for c_ in lv_cols], "o-", ms=3, lw=1, label=r_["reading"])
+ax2.set(xlabel="girder size change (%)", ylabel="mean deflection change (%)",
+        title="Mean over the five bridges")
+ax2.legend(fontsize=6)
+fig.tight_layout()
+save_figure(fig, "fig_5_girder_size_readings")
 
 # %%
 show_table("5_9", "girder size, max deflection (in)")
@@ -295,6 +339,90 @@ cov = pd.read_csv(TABLES / "ch5_thesis_coverage.csv")
 display(Markdown(f"{int(cov['inside'].sum())} of {len(cov)} thesis accelerations lie inside our "
                  "single-profile 95 % prediction interval."))
 display(cov.groupby(["span_ft", "side"]).size().unstack(fill_value=0))
+
+# %% [markdown]
+# Where a whole bridge sits outside, the cause is in its response, not in one road: below, one
+# design-level run of every bridge (the sweep's first road, its settings) and the spectrum of
+# the peak girder's midspan acceleration, with the bridge's first frequency marked, and how
+# much of the peak is left after a 10 Hz low-pass (the first modes of all but the 29 ft bridge).
+
+# %%
+import scipy.signal as sig
+
+from grillage_lib.dynamics import simulate
+from grillage_lib.files.vehicle_file import load_vehicle
+from grillage_lib.road import road_for_run
+from grillage_lib.sweep import expand_cases, road_window
+
+design_study = next(st_ for st_ in spec.studies if st_.parameter == "deck_thickness")
+vehicle = load_vehicle(spec.vehicle_file)
+x0_, x1_ = road_window(spec, expand_cases(spec), vehicle)
+road1 = road_for_run(spec.roughness, seed=spec.first_seed, x_min_m=x0_, x_max_m=x1_,
+                     track_spacing_m=float(np.ptp(vehicle.wheel_y_m)))
+fig, ax = plt.subplots(figsize=(6.4, 3.6))
+rows_ = []
+for entry in spec.bridges:
+    b_, m_ = models[entry.span_ft]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r_ = simulate(m_, vehicle, spec.speed_m_s, road=road1, seed=spec.first_seed, dt_s=spec.dt_s,
+                      f_max_hz=spec.f_max_hz, free_vibration_s=spec.free_vibration_s,
+                      approach_m=spec.approach_m)
+    A_ = np.column_stack([r_.acc[f"mid_g{k_ + 1}"] for k_ in range(b_.n_girders)]) / IN
+    k_ = int(np.argmax(np.abs(A_).max(axis=0)))
+    fs_ = 1.0 / r_.dt_s
+    low_ = sig.sosfiltfilt(sig.butter(4, 10.0, fs=fs_, output="sos"), A_, axis=0)
+    f_, P_ = sig.welch(A_[:, k_], fs=fs_, nperseg=min(1024, len(A_)))
+    c_ = SPAN_COLORS[entry.span_ft]
+    ax.semilogy(f_, P_, color=c_, lw=1, label=f"{entry.span_ft} ft")
+    f1_ = float(var[(var.span_ft == entry.span_ft) & (var.study == "girder_size") & (var.level.map(level_x) == 0)]["f1_hz"].iloc[0])
+    ax.axvline(f1_, color=c_, ls=":", lw=0.8)
+    d_ = cov[(cov.span_ft == entry.span_ft) & (cov.study == design_study.name)
+             & (cov.level == design_study.baseline)].iloc[0]
+    rows_.append({"span_ft": entry.span_ft, "f1_hz": f1_, "mass_t": m_.total_mass_kg / 1000.0,
+                  "peak_in_s2": float(np.abs(A_).max()),
+                  "peak_below_10Hz_in_s2": float(np.abs(low_).max()),
+                  "spectral_peak_hz": float(f_[np.argmax(P_)]),
+                  "thesis_in_s2": float(d_["thesis_max_abs_accel_in_s2"]),
+                  "thesis_over_our_mean": float(d_["ratio_thesis_to_mean"]),
+                  "design_level_inside": bool(d_["inside"])})
+ax.set_ylim(max(P_.max() for P_ in [ln.get_ydata() for ln in ax.get_lines() if len(ln.get_ydata()) > 2]) * np.array([1e-6, 3.0]))
+ax.set(xlim=(0, 60), xlabel="frequency (Hz)", ylabel="PSD of the peak girder's acceleration ((in/s$^2$)$^2$/Hz)",
+       title="Design bridges, first road: where the acceleration is (dotted: f$_1$)")
+ax.legend(fontsize=7)
+save_figure(fig, "fig_5_accel_spectra")
+why = pd.DataFrame(rows_)
+save_table(why, "ch5_accel_content")
+display(why.round(3))
+out_ = why[~why["design_level_inside"]]
+display(Markdown(
+    "Bridges whose design level is already outside: "
+    + (", ".join(f"{int(r.span_ft)} ft (thesis / our mean {r.thesis_over_our_mean:.2f}; on our first road the "
+                 f"peak is {r.peak_in_s2:.0f} in/s$^2$, {r.peak_below_10Hz_in_s2:.0f} of it below 10 Hz, the "
+                 f"spectrum peaking at {r.spectral_peak_hz:.0f} Hz against f$_1$ = {r.f1_hz:.1f} Hz)"
+                 for r in out_.itertuples()) if len(out_) else "none")
+    + "."))
+# %%
+longer_ = why[why.span_ft > 29]
+if 69 in set(out_["span_ft"]) and len(longer_) > 1:
+    r69 = why[why.span_ft == 69].iloc[0]
+    others_ = longer_[longer_.span_ft != 69]
+    display(Markdown(
+        f"On the {len(longer_)} longer bridges the raw peak comes from the "
+        f"{longer_.spectral_peak_hz.min():.0f}-{longer_.spectral_peak_hz.max():.0f} Hz band, not from the "
+        "first mode: the truck's axle hop (10-15 Hz) drives the decks' higher modes, and only "
+        f"{100 * (longer_.peak_below_10Hz_in_s2 / longer_.peak_in_s2).max():.0f} % or less of the peak survives a "
+        "10 Hz low-pass. The same truck on the same road forces every bridge, so the response goes "
+        f"with the mass it shakes: the 69 ft bridge weighs {r69.mass_t:.0f} t against "
+        + ", ".join(f"{r.mass_t:.0f} t ({int(r.span_ft)} ft)" for r in others_.itertuples())
+        + f"; on this road ours reaches {r69.peak_in_s2:.0f} in/s$^2$ against "
+        + ", ".join(f"{r.peak_in_s2:.0f}" for r in others_.itertuples())
+        + f". The thesis's 69 ft bridge reaches {r69.thesis_in_s2:.0f} in/s$^2$ against its "
+        + ", ".join(f"{r.thesis_in_s2:.0f}" for r in others_.itertuples())
+        + ". The roughness class is one for all five bridges (the roughness study below shows what a "
+        "smoother class does to each, `ch5_roughness_choice.csv`); nothing in the thesis's text says "
+        "what made its 69 ft bridge respond at about half our level, and no per-bridge parameter is "
+        "tuned to accelerations here."))
 
 # %% [markdown]
 # ## Against the limits: L/800 and 100 in/s$^2$

@@ -4,6 +4,7 @@ chapter-5 acceptance figures that a small sweep can carry."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -197,6 +198,79 @@ def test_geometric_girder_size_scales_steel_I_by_s4():
     # the vertical stretch gives s^3 on I
     bd = S.scale_girders(doc, b, s, "depth")
     assert bd.girders[0].I_m4 / b.girders[0].I_m4 == pytest.approx(s**3, rel=1e-9)
+
+
+def _three_plate_I(bf, tf, hw, tw, bb, tb):
+    """Second moment of an I-section of three plates about its own centroid (hand formula)."""
+    parts = [(bb * tb, tb / 2, bb * tb**3 / 12), (tw * hw, tb + hw / 2, tw * hw**3 / 12),
+             (bf * tf, tb + hw + tf / 2, bf * tf**3 / 12)]
+    A = sum(a for a, _, _ in parts)
+    zc = sum(a * z for a, z, _ in parts) / A
+    return sum(i + a * (z - zc) ** 2 for a, z, i in parts), A
+
+
+@pytest.mark.parametrize("a", [1.5, 2.0])
+def test_thickness_exponent_scales_plates_as_stated(a):
+    # widths x s, plate thicknesses x s^a, the web taking up the rest of a depth that is
+    # exactly x s (Table 5.12): the non-composite plate girder's I and steel mass follow the
+    # three-plate hand formula of the scaled plates to 1e-9; a = 1 is the geometric reading
+    from grillage_lib.files.bridge_file import bridge_from_dict
+    from grillage_lib import sections as SS
+    doc = _plate_bridge_doc()
+    b = bridge_from_dict(doc)
+    s, t = 0.75, 0.75**a
+    IN_ = SS.IN
+    pl = [14 * IN_, 1 * IN_, 40 * IN_, 0.5 * IN_, 16 * IN_, 1.25 * IN_]
+    d = pl[1] + pl[2] + pl[5]
+    new = [pl[0] * s, pl[1] * t, d * s - (pl[1] + pl[5]) * t, pl[3] * t, pl[4] * s, pl[5] * t]
+    I0, A0 = _three_plate_I(*pl)
+    I1, A1 = _three_plate_I(*new)
+    bs = S.scale_girders(doc, b, s, "geometric", thickness_exponent=a)
+    slab = SS.PCF * 150 * 8 * SS.IN * 78 * SS.IN
+    g, gs = b.girders[0], bs.girders[0]
+    assert gs.I_m4 / g.I_m4 == pytest.approx(I1 / I0, rel=1e-9)
+    assert (gs.mass_kg_m - slab) / (g.mass_kg_m - slab) == pytest.approx(A1 / A0, rel=1e-6)
+    assert gs.depth_m == pytest.approx(g.depth_m * s, rel=1e-12)
+    # thinner plates than the geometric reading: a softer section at s < 1
+    bg = S.scale_girders(doc, b, s, "geometric")
+    assert gs.I_m4 < bg.girders[0].I_m4
+    b1 = S.scale_girders(doc, b, s, "geometric", thickness_exponent=1.0)
+    assert [x.I_m4 for x in b1.girders] == [x.I_m4 for x in bg.girders]
+
+
+def test_thickness_exponent_needs_the_geometric_girder_size_reading(tmp_path):
+    text = _spec_text(["span_029ft.toml"], [("g", "girder_size", ["-10 %", "0 %"])])
+    for extra, ok in (("thickness_exponent = 1.5", True), ("thickness_exponent = 9", False),
+                      ("scaling = \"depth\"\nthickness_exponent = 1.5", False)):
+        p = _write_spec(tmp_path, text + extra + "\n")
+        if ok:
+            st = S.load_spec(p).studies[0]
+            assert st.options["thickness_exponent"] == 1.5
+        else:
+            with pytest.raises(InputError) as e:
+                S.load_spec(p)
+            assert e.value.field == "studies[0].thickness_exponent"
+
+
+def test_girder_size_readings_score_against_table_5_11(tmp_path):
+    # static worst-girder changes: thinner plates (larger a) soften the small girders more
+    # and stiffen the large ones more; the score is the sum of squared log ratios to the
+    # thesis's averages at the levels run
+    text = _spec_text(["span_029ft.toml"], [("g", "girder_size", ["-30 %", "0 %", "+30 %"])])
+    p = _write_spec(tmp_path, text.replace('levels = ["-30 %", "0 %", "+30 %"]',
+                                           'levels = ["-30 %", "0 %", "+30 %"]\n'
+                                           'labels = ["-30%", "0%", "+30%"]'))
+    per_span, summary = S.girder_size_readings(p, [("geometric", 1.0), ("geometric", 2.0)],
+                                               study="g", workers=1)
+    r1, r2 = summary.iloc[0], summary.iloc[1]
+    assert r2["mean_change_-30%"] > r1["mean_change_-30%"] > 0
+    assert r2["mean_change_+30%"] < r1["mean_change_+30%"] < 0
+    for r in (r1, r2):
+        logs = [math.log1p(r[f"mean_change_{lv}"] / 100) - math.log1p(r[f"thesis_{lv}"] / 100)
+                for lv in ("-30%", "+30%")]
+        assert r["score"] == pytest.approx(sum(x * x for x in logs), rel=1e-12)
+    assert r1["thesis_-30%"] == 190.93 and r1["thesis_+30%"] == -47.09
+    assert len(per_span) == 4 and set(per_span["span_ft"]) == {29}
 
 
 def test_girder_size_lowers_composite_stiffness_monotonically():
