@@ -17,6 +17,7 @@ parts:
   - caption: User guide
     chapters:
       - file: guide/bridge_file
+      - file: guide/sweep
       - file: guide/recordings
       - file: guide/diagnose
       - file: guide/diagnosis_method

@@ -29,6 +29,8 @@ roughness class and a number of roughness realizations::
     levels = ["9 in", "10 in", "11 in", "12 in"]
     labels = ["9 in", "10 in", "11 in", "12 in"]   # optional (default: the levels)
     baseline = "9 in"                      # the design level, for the reports' changes
+    # girder_size studies: scaling = "geometric" | "depth" | "web" (see scale_girders) and,
+    # for geometric, thickness_exponent = a (plate thicknesses x s^a); deck_density_aashto: fc
 
 Every (bridge, study, level) is a **case**; every case runs on the same road seeds (common
 random numbers), so differences between the levels of a study are not roughness noise.  Two
@@ -865,6 +867,12 @@ class SweepResult:
     cached: int               # found in the cache
     out: Path | None
     wall_s: float
+    baselines: dict = field(default_factory=dict)   # study name -> its design level's label
+
+    def variants(self):
+        """One row per case: :func:`case_statistics` with the changes against each study's
+        ``baseline`` level."""
+        return case_statistics(self.table, self.baselines)
 
 
 def default_cache_dir() -> Path:
@@ -975,7 +983,7 @@ def run_sweep(spec, *, out=None, scheduler=None, cache_dir=None, workers=None,
         if tables and spec.tables:
             REPORTS[spec.tables](table, spec.tables_dir or outp / "tables", spec)
     return SweepResult(table=table, cases=n_total, done=done, cached=n_cached, out=outp,
-                       wall_s=time.perf_counter() - t_start)
+                       wall_s=time.perf_counter() - t_start, baselines=_study_baselines(spec))
 
 
 def _span_of_doc(doc) -> float:

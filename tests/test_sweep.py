@@ -298,7 +298,7 @@ def test_common_random_numbers_correlate_the_levels(tmp_path):
     # accelerations of the two levels move together seed by seed (correlation > 0.9); drawn
     # on independent roads they would be uncorrelated
     text = _spec_text(["span_029ft.toml"], [("d", "deck_thickness", ["9 in", "9.25 in"])],
-                      realizations=8)
+                      realizations=8) + 'baseline = "9 in"\n'
     res = S.run_sweep(_write_spec(tmp_path, text), cache_dir=tmp_path / "c", workers=0,
                       progress=False)
     t = res.table.sort_values("seed")
@@ -306,6 +306,15 @@ def test_common_random_numbers_correlate_the_levels(tmp_path):
     b = t[t.level == "9.25 in"]["max_abs_accel_in_s2"].to_numpy()
     assert np.corrcoef(a, b)[0, 1] > 0.9
     assert res.cases == 16 and res.done == 16
+    # the variants against the study's baseline: the paired change is the mean of the
+    # seed-by-seed differences over the baseline's mean, zero at the baseline itself
+    assert res.baselines == {"d": "9 in"}
+    v = res.variants().set_index("level")
+    da = t[t.level == "9 in"]["max_deflection_in"].to_numpy()
+    db = t[t.level == "9.25 in"]["max_deflection_in"].to_numpy()
+    assert v.loc["9 in", "deflection_change_pct"] == 0.0
+    assert v.loc["9.25 in", "deflection_change_pct"] == pytest.approx(
+        100 * np.mean(db - da) / np.mean(da), rel=1e-9)
 
 
 # ---- cache: kill and resume ------------------------------------------------------------------
