@@ -1397,7 +1397,8 @@ def paired_change(x, base):
     mb = float(b.mean())
     d = x - b
     m, lo, hi = mean_ci(d)
-    return m / mb + 0.0, lo / mb + 0.0, hi / mb + 0.0      # + 0.0: no "-0" in the tables
+    lo, hi = sorted((lo / mb, hi / mb))          # a negative baseline (deflection) flips them
+    return m / mb + 0.0, lo + 0.0, hi + 0.0      # + 0.0: no "-0" in the tables
 
 
 def _by_case(table):

@@ -315,6 +315,11 @@ def test_common_random_numbers_correlate_the_levels(tmp_path):
     assert v.loc["9 in", "deflection_change_pct"] == 0.0
     assert v.loc["9.25 in", "deflection_change_pct"] == pytest.approx(
         100 * np.mean(db - da) / np.mean(da), rel=1e-9)
+    # its 95 % interval is ordered (low <= change <= high) although deflections are negative
+    lo, c, hi = (v.loc["9.25 in", k] for k in ("deflection_change_ci95_low",
+                                               "deflection_change_pct",
+                                               "deflection_change_ci95_high"))
+    assert lo <= c <= hi and lo < hi
 
 
 # ---- cache: kill and resume ------------------------------------------------------------------
