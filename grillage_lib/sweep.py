@@ -472,7 +472,7 @@ def expand_cases(spec: SweepSpec) -> list:
                 a = st.options.get("thickness_exponent", 1.0)
                 c = Case(b, st.name, label, value, doc, scale, scaling, speed, rough,
                          thickness_exponent=a)
-                reading = scaling if a == 1.0 else f"{scaling} t^{a:.12g}"
+                reading = _reading_label(scaling, a)
                 c.key = _sha(_canonical({
                     "schema": SCHEMA, "version": library_version(), "engine": engine_digest(),
                     "doc": doc,
@@ -1108,8 +1108,9 @@ def fit_stiffness_factor(spec, bridge, target_deflection_in: float, *, tol: floa
 
 
 def _reading_label(scaling: str, thickness_exponent: float) -> str:
+    """How a girder_size study scales a section, as its tables (and cache keys) name it."""
     if scaling == "geometric" and thickness_exponent != 1.0:
-        return f"geometric, t x s^{thickness_exponent:g}"
+        return f"geometric, t x s^{thickness_exponent:.12g}"
     return scaling
 
 
@@ -1153,8 +1154,8 @@ def girder_size_readings(spec, readings, *, study: str = "girder_size", workers=
                          f"got {study!r}")
     vehicle = load_vehicle(spec.vehicle_file)
     p = PARAMETERS["girder_size"]
-    levels = [(lab, _level_value(p, lv)) for lv, lab in zip(st.levels, st.labels)
-              if _level_value(p, lv) != 0.0]
+    levels = [(lab, v) for lab, v in ((lab, _level_value(p, lv))
+                                      for lv, lab in zip(st.levels, st.labels)) if v != 0.0]
     tasks = [(b.doc, str(b.file), b.span_ft, spec.lane, vehicle, levels, sc, float(a))
              for sc, a in readings for b in spec.bridges]
     n_jobs = workers if workers is not None else min(len(tasks), os.cpu_count() or 1)
