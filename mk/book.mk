@@ -34,7 +34,9 @@ BOOK_HTML  := book/_build/html
 BOOK_FLAGS :=
 endif
 BOOK_EXEC  := $(BOOK_RES)/executed
-BOOK_NBS   := ch2_criteria ch3_model ch4_calibration ch5_sweeps ch7_traffic ch6_conclusions
+# in the order Make starts them (two at a time): the longest first, chapter 4 (the diagnoses) and
+# chapter 5 (the sweep), so that the short ones fill the other core; chapter 6 waits for all
+BOOK_NBS   := ch4_calibration ch5_sweeps ch3_model ch7_traffic ch2_criteria ch6_conclusions
 BOOK_LIB   := $(shell find grillage_lib thesis -type f \( -name '*.py' -o -name '*.csv' \) -not -path '*/__pycache__/*' 2>/dev/null)
 BOOK_DATA  := $(shell find data -type f 2>/dev/null)
 BOOK_PAGES := $(shell find book -path book/_build -prune -o -type f -not -path '*/__pycache__/*' -print 2>/dev/null)
