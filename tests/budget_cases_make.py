@@ -18,27 +18,18 @@ sensors:
 """
 from __future__ import annotations
 
-import importlib.util
 import math
 import sys
 from dataclasses import replace as dcr
 from pathlib import Path
 
 import numpy as np
+from conftest import generator_module
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "tests" / "data" / "budget_cases"
 RUNS = ((1, 15.0, 1), (2, 35.0, 1), (3, 25.0, 1))
 KINDS = ("null", "added_mass", "frequency", "damping")
-
-
-def generator():
-    spec = importlib.util.spec_from_file_location("benchmark_cases",
-                                                  ROOT / "generators" / "benchmark_cases.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["benchmark_cases"] = mod
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def site(gen):
@@ -52,7 +43,7 @@ def refined(bridge):
 
 
 def make(kind, out=OUT, seed=21):
-    gen = generator()
+    gen = generator_module("benchmark_cases")
     st = site(gen)
     spec = gen.CaseSpec(f"t_{kind}", st.key, (), seed=seed, runs=RUNS)
     tr = gen.build_truth(spec)

@@ -1,4 +1,6 @@
+import importlib.util
 import os
+import sys
 
 # One BLAS thread: the library's small banded factorisations stall for seconds with OpenBLAS
 # threads fighting over the two cores of this machine (measured in the field-data tests).
@@ -13,6 +15,30 @@ DATA = Path(__file__).resolve().parent / "data"
 
 # Keep numba's on-disk cache inside the repo's ignored folder when tests run from a clean clone.
 os.environ.setdefault("NUMBA_CACHE_DIR", str(ROOT / ".cache" / "numba"))
+
+
+def generator_module(name: str = "benchmark_cases"):
+    """The truth generator ``generators/<name>.py`` as a module (the generators are scripts,
+    not a package: loaded from their file, once per process, under ``sys.modules[name]`` so
+    that their dataclasses pickle).
+
+    Parameters
+    ----------
+    name : str
+        The generator's file name without ``.py``.
+
+    Returns
+    -------
+    module
+        The loaded generator.
+    """
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, ROOT / "generators" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
 
 
 @pytest.fixture

@@ -8,15 +8,14 @@ Runtime: about 1.5-2 minutes (four 4-run cases on the 69 ft bridge: ~10 s to gen
 """
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import shutil
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import generator_module
 
 from grillage_lib.diagnosis import diagnose
 from grillage_lib.diagnosis import mechanisms as MM
@@ -32,18 +31,9 @@ IN, MPH = 0.0254, 0.44704
 pytest.importorskip("openseespy.opensees")
 
 
-def _generator():
-    spec = importlib.util.spec_from_file_location("benchmark_cases",
-                                                  ROOT / "generators" / "benchmark_cases.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["benchmark_cases"] = mod
-    spec.loader.exec_module(mod)
-    return mod
-
-
 @pytest.fixture(scope="module")
 def gen():
-    return _generator()
+    return generator_module("benchmark_cases")
 
 
 @pytest.fixture(scope="module")
