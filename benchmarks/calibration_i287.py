@@ -2,13 +2,13 @@
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/calibration_i287.py [--skip-opensees]
 
-1. Wall time of the thesis-style calibration on path 3 (grillage_lib.calibrate).
+1. Wall time of the thesis-style calibration on path 3 (thesis.calibration).
 2. Sensitivity of the calibration channel (B11) to the barriers' stiffness: why the barrier
    fraction is not calibrated on it.
 3. The calibrated model against the thesis's own chapter-5 figure for this bridge: the
    HS20 maximum deflection at 60 mph, Table 5.3 (9 in deck: -0.0853 in). Not a target: a check.
 4. Modal truncation of strain: the B11 peak of run 1_7 from the library's modal path (default
-   and wide cut-offs) against the full-DOF path that calibrate uses.
+   and wide cut-offs) against the full-DOF path that the calibration uses.
 5. The field model's two structural engines on one run: OpenSees (the field model) against the
    library's full-DOF solution of the same field bridge (a cross-check of the generator).
 
