@@ -1035,3 +1035,58 @@ def banded_forward_block(col, row, T, X):
                 X[j + k, b] -= f * X[j, b]
 
 
+
+
+@njit(cache=True)
+def wheel_static_correction(f, c, P, G, out):
+    """The truncated modes' quasi-static share of every output (mode-acceleration method):
+    ``out[t, :] += sum_{w, e} -(P[t, w] c[t, w, e]) G[f[t, w, e], :]``, i.e. ``A(t) G`` with
+    ``A(t)`` the nodal loads of the wheel forces ``P`` (N, up positive on ``c``) through the
+    deck point operators (free DOF numbers ``f``, -1 for a fixed DOF, skipped) and ``G``
+    (n_free, n_out) the residual flexibility ``K^-1 O^T - Phi Omega^-2 Phi^T O^T``. The sum
+    runs in the order of a CSR product of the same rows (wheel, then entry), so the result
+    equals scipy's ``csr_matrix @ G`` bit for bit."""
+    n_t, n_w, ne = f.shape
+    n_o = G.shape[1]
+    for t in range(n_t):
+        for w in range(n_w):
+            p = P[t, w]
+            for e in range(ne):
+                j = f[t, w, e]
+                if j < 0:
+                    continue
+                a = -(p * c[t, w, e])
+                for o in range(n_o):
+                    out[t, o] += a * G[j, o]
+
+
+@njit(cache=True)
+def sample_rows(P, dP, t_rel, tau0, dt, outP, outdP):
+    """Linear interpolation of a response history ``P`` and its derivative ``dP`` (n_tau,
+    n_out), sampled every ``dt`` from ``tau0``, at the times ``t_rel``: zero before ``tau0``,
+    the last value after the end (the index clipped to the last interval, the weight to
+    [0, 1]); the arithmetic of ``P[i] (1 - w) + P[i + 1] w`` term by term."""
+    n = t_rel.shape[0]
+    m = P.shape[0]
+    n_o = P.shape[1]
+    for k in range(n):
+        if t_rel[k] < tau0:
+            for o in range(n_o):
+                outP[k, o] = 0.0
+                outdP[k, o] = 0.0
+            continue
+        u = (t_rel[k] - tau0) / dt
+        i = int(math.floor(u))
+        if i < 0:
+            i = 0
+        elif i > m - 2:
+            i = m - 2
+        w = u - i
+        if w < 0.0:
+            w = 0.0
+        elif w > 1.0:
+            w = 1.0
+        w1 = 1 - w
+        for o in range(n_o):
+            outP[k, o] = P[i, o] * w1 + P[i + 1, o] * w
+            outdP[k, o] = dP[i, o] * w1 + dP[i + 1, o] * w

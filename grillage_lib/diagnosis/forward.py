@@ -27,15 +27,17 @@ Everything a mechanism changes reaches this module through public objects: a mod
 """
 from __future__ import annotations
 
+import hashlib
 import math
 import warnings
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.signal as ss
-import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .. import kernels
 from ..assembly import assemble
 from ..dynamics import sensor_outputs, simulate
 from ..loads import point_operator
@@ -125,6 +127,8 @@ class Forward:
         self.cache_size = cache_size
         self.n_sims = 0
         self.sim_s = 0.0
+        self._ops = OrderedDict()          # wheel point operators by grid and wheel positions
+        self._sos = {}                     # anti-alias filters by corner
 
     # ---------------------------------------------------------------- models
     def entry(self, bridge, key) -> ModelEntry:
@@ -202,7 +206,9 @@ class Forward:
         P = P + corr
         aa = self.aa_hz.get(run_id, float("nan"))
         if np.isfinite(aa) and aa < 0.45 / self.dt:
-            sos = ss.butter(AA_ORDER, aa, fs=1.0 / self.dt, output="sos")
+            sos = self._sos.get(aa)
+            if sos is None:
+                sos = self._sos[aa] = ss.butter(AA_ORDER, aa, fs=1.0 / self.dt, output="sos")
             P = ss.sosfilt(sos, P, axis=0)
         dP = np.gradient(P, self.dt, axis=0)
         res = SimResponse(r.time_s, P, dP, t_cross)
@@ -225,34 +231,54 @@ class Forward:
             Y = np.broadcast_to(rs.lane - veh.wheel_y_m, X.shape)
         return X, Y
 
+    OPS_CACHE = 16       # wheel operators kept (a fit's runs at their kinematics)
+
+    def _operators(self, model, X, Y):
+        """The wheels' deck point operators on free DOF numbers (-1: fixed), kept by content
+        (the grid and the wheel positions): a fit evaluates every run under many models on
+        one grid at unchanged speed and path."""
+        g = model.grid
+        b = g.bridge
+        h = hashlib.sha1()
+        for a in (np.asarray(g.s_m, float), np.asarray(g.y_m, float),
+                  np.array([b.skew_rad, b.span_m]), model.full_to_free, X, Y):
+            h.update(np.ascontiguousarray(a).tobytes())
+        key = (X.shape, h.hexdigest())
+        hit = self._ops.get(key)
+        if hit is not None:
+            self._ops.move_to_end(key)
+            return hit
+        n_t, n_w = X.shape
+        d, c = point_operator(g, X.ravel(), np.ascontiguousarray(Y).ravel())
+        f = model.full_to_free[d].reshape(n_t, n_w, -1)
+        out = (np.ascontiguousarray(f), np.ascontiguousarray(c.reshape(n_t, n_w, -1)))
+        self._ops[key] = out
+        while len(self._ops) > self.OPS_CACHE:
+            self._ops.popitem(last=False)
+        return out
+
     def _static_correction(self, e, bridge, veh, rs, r, G):
+        """``A(t) G``: the wheel forces' nodal loads through the residual flexibility
+        (:func:`grillage_lib.kernels.wheel_static_correction`, the module docstring)."""
         model = e.model
         X, Y = self._wheels(bridge, veh, rs, r)
-        n_t, n_w = X.shape
-        d, c = point_operator(model.grid, X.ravel(), np.ascontiguousarray(Y).ravel())
-        f = model.full_to_free[d]
+        f, c = self._operators(model, X, np.ascontiguousarray(Y))
         P = r.wheel_force_n if veh.is_dynamic else np.broadcast_to(veh.wheel_static_n, X.shape)
-        w = -(np.asarray(P).ravel()[:, None] * c)
-        fixed = f < 0
-        w[fixed] = 0.0
-        f[fixed] = 0
-        m = n_w * d.shape[1]
-        A = sp.csr_matrix((w.ravel(), f.ravel(), np.arange(0, n_t * m + 1, m)),
-                          shape=(n_t, model.n_free))
-        return np.asarray(A @ G)
+        out = np.zeros((X.shape[0], G.shape[1]))
+        kernels.wheel_static_correction(f, c, np.ascontiguousarray(P, dtype=float),
+                                        np.ascontiguousarray(G, dtype=float), out)
+        return out
 
 
 def sample(resp: SimResponse, t_rel: np.ndarray):
     """Interpolate a response (and its derivative) at times relative to arrival; zero before
-    the simulation starts, the last value after it ends."""
+    the simulation starts, the last value after it ends (linear between the simulation's
+    steps: :func:`grillage_lib.kernels.sample_rows`)."""
     tau = resp.tau
-    dt = tau[1] - tau[0]
-    u = (t_rel - tau[0]) / dt
-    i = np.clip(np.floor(u).astype(np.int64), 0, len(tau) - 2)
-    w = np.clip(u - i, 0.0, 1.0)[:, None]
-    P = resp.P[i] * (1 - w) + resp.P[i + 1] * w
-    dP = resp.dP[i] * (1 - w) + resp.dP[i + 1] * w
-    before = t_rel < tau[0]
-    P[before] = 0.0
-    dP[before] = 0.0
+    n_o = resp.P.shape[1]
+    P = np.empty((len(t_rel), n_o))
+    dP = np.empty((len(t_rel), n_o))
+    kernels.sample_rows(np.ascontiguousarray(resp.P), np.ascontiguousarray(resp.dP),
+                        np.ascontiguousarray(t_rel, dtype=float), float(tau[0]),
+                        float(tau[1] - tau[0]), P, dP)
     return P, dP

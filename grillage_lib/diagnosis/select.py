@@ -73,6 +73,8 @@ class _Sum:
         self.t_cross = parts[0][0].t_cross
 
     def at(self, t_rel):
+        if len(self.parts) == 1 and self.parts[0][1] == 1.0:
+            return sample(self.parts[0][0], t_rel)       # (0 + 1 x p: the same numbers)
         P = dP = 0.0
         for resp, s in self.parts:
             p, d = sample(resp, t_rel)
