@@ -370,14 +370,19 @@ def accel_record(seed, fs=200.0, aa=40.0, n_s=6.0, sigma=0.3, burst=30.0, f_burs
 
 def test_a_band_limited_transient_is_not_a_spike():
     """A 32 Hz transient of 30 noise SDs behind a 40 Hz anti-alias filter departs from the
-    running median by far more than the Hampel bound (the rule without the band test, a corner
-    not given, takes it for spikes), but nothing of it reaches the band above the corner: with
+    running median by far more than the Hampel bound (the Hampel rule alone, a corner not given
+    and no level test, takes it for spikes), but nothing of it reaches the band above the corner: with
     the corner it is the structure's. Spikes laid beside it (12 noise SDs, one sample; 15, three
     samples) reach that band and are found."""
     fs = 200.0
     for seed in (31, 32, 33):
         t, y = accel_record(seed)
-        old = Q.check_channel(t, y, fs, "A1", "r1")
+        orig = Q._level_pulse           # the Hampel rule alone: no corner, no level test
+        try:
+            Q._level_pulse = lambda *a, **k: True
+            old = Q.check_channel(t, y, fs, "A1", "r1")
+        finally:
+            Q._level_pulse = orig
         assert any(f.kind == "spike" and 1.95 <= f.window_s[0] <= 2.4 for f in old.findings)
         cc = Q.check_channel(t, y, fs, "A1", "r1", aa_hz=40.0)
         assert cc.findings == [], [f.as_dict() for f in cc.findings]
@@ -453,3 +458,58 @@ def test_a_spike_the_structures_motion_hides_is_found_against_the_model():
     assert Q.record_faults({"r": (t, Ys)}, ids, kd, {"r": fs})[0] == []     # hidden
     f = Q.residual_spikes([_Run("r", t, Ys.copy(), fs)], ids, kinds, {"r": motion})
     assert [(x.kind, x.sensor, x.index[0] <= i <= x.index[1]) for x in f] == [("spike", "A2", True)]
+
+
+def pulse_record(seed, width_s=0.03, size=20.0, fs=200.0, aa=80.0, n_s=6.0, sigma=0.3):
+    """An accelerometer record at 200 Hz behind an 80 Hz anti-alias filter (no band above
+    1.4 times the corner) carrying the structure's pulse: a half-sine of ``width_s`` (an axle's
+    short impact, e.g. over a restrained bearing) of ``size`` noise SDs at 2 s, through the
+    filter with the noise (the benchmark's noise model, as :func:`accel_record`)."""
+    rng = np.random.default_rng(seed)
+    dt = 1e-4
+    t_int = np.arange(0, n_s, dt)
+    u = t_int - 2.0
+    y = np.where((u >= 0) & (u <= width_s), np.sin(np.pi * np.clip(u, 0, width_s) / width_s),
+                 0.0)
+    sos = ss.butter(4, aa, fs=1 / dt, output="sos")
+    imp = np.zeros(4000)
+    imp[0] = 1
+    h2 = float(np.sum(ss.sosfilt(sos, imp) ** 2))
+    pulse = ss.sosfilt(sos, y)
+    t = np.arange(int(n_s * fs)) / fs
+    noise = ss.sosfilt(sos, rng.standard_normal(len(t_int)) * math.sqrt(0.7) * sigma
+                       / math.sqrt(h2))
+    yk = (np.interp(t, t_int, noise) + rng.standard_normal(len(t)) * math.sqrt(0.3) * sigma
+          + size * sigma * np.interp(t, t_int, pulse) / np.max(pulse))
+    return t, np.round(yk / 0.001) * 0.001
+
+
+def test_a_pulse_through_the_filter_is_not_a_spike():
+    """At 200 Hz behind an 80 Hz filter no band lies above the corner, and the structure's
+    30 ms pulse of 20 noise SDs (rise and decay over six samples) departs from the running
+    median and from the lines either side beyond the Hampel bound (in each of 20 seeds); but it
+    holds no one level over its samples (its shoulders on either side of the peak), so it is
+    the structure's (0 of 20 taken for a spike). Shorter pulses come closer to a level: at 20
+    noise SDs, 1 of 20 at 25 ms, 5 at 20 ms, 3 at 16 ms, 17 at 12 ms (2.4 samples: a two-sample
+    level), measured with ``pulse_record``'s seeds 41-60.
+    Boxcars laid beside it (14 noise SDs, one and three samples, and 25 SDs over five) hold
+    one level on the background and are found."""
+    fs = 200.0
+    for seed in (41, 42, 43):
+        t, y = pulse_record(seed)
+        cc = Q.check_channel(t, y, fs, "A1", "r1", aa_hz=80.0)
+        assert cc.findings == [], [f.as_dict() for f in cc.findings]
+        orig = Q._level_pulse            # the rule without the level test takes it for a spike
+        try:
+            Q._level_pulse = lambda *a, **k: True
+            old = Q.check_channel(t, y, fs, "A1", "r1", aa_hz=80.0)
+        finally:
+            Q._level_pulse = orig
+        assert any(f.kind == "spike" and 1.99 <= f.window_s[0] <= 2.03 for f in old.findings)
+        y2 = y.copy()
+        y2[600] += 14 * 0.3
+        y2[800:803] -= 14 * 0.3
+        y2[1000:1005] += 25 * 0.3
+        cc = Q.check_channel(t, y2, fs, "A1", "r1", aa_hz=80.0)
+        assert [(f.kind, f.index[0] <= 600 <= f.index[1] or f.index[0] <= 801 <= f.index[1]
+                 or f.index[0] <= 1002 <= f.index[1]) for f in cc.findings] == [("spike", True)] * 3

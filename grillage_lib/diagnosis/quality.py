@@ -28,7 +28,17 @@ From the record alone (:func:`record_faults`, any recordings folder):
   fast the threshold rises with it. Where the signal turns (an axle over a gauge) the running
   median falls behind the turn, but the straight line through the samples on either side
   leads into it: a spike must also depart by ``k`` noise SDs (times the extrapolation's noise
-  factor) from the lines fitted to the five samples before it and to the five after it. An
+  factor) from the lines fitted to the five samples before it and to the five after it. A
+  fault enters after the anti-alias filter, so it holds one level over its one to five samples
+  and leaves its neighbours on the background; a transient of the structure passed the filter
+  and the structure's own dynamics, which spread it into a rise and a decay: a spike must be
+  one level (a boxcar over the candidate's samples, up to ``MAX_BURST`` = 5) on the background
+  (the running median without the boxcar's samples) within the chi-square's ``1 - ALPHA_SHAPE``
+  point over the ``2 MAX_BURST + 3`` samples around it (:func:`_level_pulse`; a laid boxcar
+  fails it with probability 1e-3). This is the test that separates the two where the filter's
+  corner lies near the Nyquist frequency (200 Hz behind 80 Hz: the filter's sampled impulse
+  response is itself one sample wide, 0.07/1/-0.02, so no band and no rise time tells them
+  apart; the benchmark's axle pulses there rise over two samples and decay over three). An
   accelerometer's departure that another accelerometer shares (within two samples beyond 3 of
   its scales and 30 % of the spike's own departure, or a sum of squares over those seven
   samples beyond the chi-square's 99 % point and twice that square) is the structure's: an
@@ -99,14 +109,18 @@ every run ``*``); reversed polarity is undone and swapped labels are exchanged b
 (``corrected``). The false-alarm rate of every detector is at most ``ALPHA`` = 1e-4 per
 fault-free record (one channel in one run) under Gaussian noise by construction;
 ``benchmarks/fault_cases.py`` measures it on the diagnosis benchmark's fault-free records
-(every set on disk, mechanism cases included). Measured with the model: 26 cases, 2716
-records, 1 false finding (a spike, 1 in 2716 records: case_01's 2-sample accelerometer pulse
-at 200 Hz behind an 80 Hz filter, where no band lies above the corner and the engineer's
-model does not predict it; the independent set rerun on the final rules: 0 in 834); record
-alone 2 in 3004 records (the field folder included). The detection limit (laid spikes on the
-fault-free ind_34, 30 per size, band test on): at 5 noise SDs none is found (the Bonferroni
-bound is 5.3 scales), at 7.5 a third of single samples, at 10 87-97 % of single samples and
-37-77 % of 3-5-sample bursts, from 17.5 up 93-100 %.
+(every set on disk, mechanism cases included). Measured record alone, with the level test
+(:func:`_level_pulse`): 0 false findings in 3004 records (26 fault-free cases of the
+benchmark, unseen, independent and committed sets, and the I-287 field folder; before it, 2:
+case_01's and case_29's 200 Hz accelerometer pulses behind 80 Hz filters, rising over two
+samples and decaying over three). What the level test costs (laid boxcars on case_29's 200 Hz
+records, 30 per size and width, the record checks of one channel): single samples and strain
+bursts 0-7 % fewer found from 15 noise SDs up; accelerometer bursts of 3-5 samples 7-17 %
+fewer at 15-20 SDs (a burst laid where the passage moves the record fast, the running median
+without it does not hold the background). The detection limit (same trials, at the
+Bonferroni bound ``k`` = 5.3-5.4): at 5 noise SDs no spike of any width is found; at 7.5 SD
+27-37 % of single samples, 0-17 % of 3-5-sample bursts; at 10 SD 87-93 % of single samples,
+10-67 % of bursts; from 15 SD 83-100 %.
 """
 from __future__ import annotations
 
@@ -138,6 +152,9 @@ DEAD_ALL_SNR = 100.0      # predicted energy (noise SDs, all runs) for a channel
 # the sample itself pulls the median); measured on 2e6 samples (tests/test_quality.py)
 E_TAIL_SD = 1.06
 E_TAIL_MAD = 1.06 / 0.909
+E_SD = 0.98               # ... the departure's SD in noise SDs
+MAX_BURST = 5             # the longest fault pulse (samples) the level test fits
+ALPHA_SHAPE = 1e-3        # share of fault pulses the level test gives to the structure
 BAND_STOP = 1.4           # the band test's cut-off over the anti-alias corner
 BAND_TAPS = 31            # its zero-phase FIR high-pass (Kaiser window, beta 6: ~60 dB stop)
 BAND_SCALE_S = 0.5        # window of the band output's local scale
@@ -357,6 +374,14 @@ def check_channel(t: np.ndarray, y: np.ndarray, fs: float, sensor: str, run: str
                 if not _departs_both_sides(f, good, a, b, k * sn):
                     out[a:b + 1] = False
         if out.any():
+            # a fault enters after the anti-alias filter: it holds one level over its one to
+            # five samples and leaves its neighbours on the background; a transient of the
+            # structure passed the filter and the structure's own dynamics, which spread it
+            # into a rise and a decay (shoulders) over the samples either side of its peak
+            for a, b in _groups(np.flatnonzero(out), gap=1):
+                if not _level_pulse(f, e, zs, good, a, b, fs):
+                    out[a:b + 1] = False
+        if out.any():
             # the structure's response passed the anti-alias filter: what it does lies below
             # the corner; a spike (a step of the record from one sample to the next) reaches
             # the band above it, where only the white part of the noise lives
@@ -477,6 +502,64 @@ def _kernel_alone(hp_s, h, a, b, z_rest=K_BAND_REST):
     amp, *_ = np.linalg.lstsq(X, r, rcond=None)
     res = r - X @ amp
     return not bool(np.any(np.abs(res) > z_rest))
+
+
+def _level_pulse(f, e, zs, good, a, b, fs, alpha=ALPHA_SHAPE):
+    """Whether the record ``f`` around samples a..b holds a fault's pulse: one level over
+    ``w`` consecutive samples (``b - a + 1 <= w <= MAX_BURST``, placed over a..b) on the
+    background elsewhere in the window ``b - MAX_BURST - 1 .. a + MAX_BURST + 1``. The
+    background is the running median of ``2 HAMPEL_HALF + 1`` samples with the boxcar's own
+    samples left out (so that a large burst does not pull it). The residual of the best such
+    boxcar, in the departure's noise SD (``E_SD / E_TAIL_SD`` of the test's scale), is about a
+    chi-square of ``m - 1`` degrees of freedom (``m`` good samples in the window) under
+    Gaussian noise; the pulse is a fault's unless it exceeds the chi-square's ``1 - alpha``
+    point (a laid boxcar spike fails this with probability about ``alpha``), times the ratio
+    of the same sum over the record's other windows within ``BAND_SCALE_S`` (``e``: the Hampel
+    departure, no boxcar) to the chi-square's median where that exceeds one (the structure's
+    motion makes the background's departures correlated, not white). A transient of
+    the structure has a peak with shoulders (measured on the benchmark's 200 Hz records behind
+    an 80 Hz filter: 3 and 3 scales before a 12-scale peak, 7 after it), which no level fits."""
+    from scipy import stats
+    n, h = len(f), HAMPEL_HALF
+    lo, hi = max(b - MAX_BURST - 1, 0), min(a + MAX_BURST + 2, n)
+    idx = np.arange(lo, hi)
+    idx = idx[good[idx]]
+    if len(idx) < 4:
+        return True
+    # the departure's noise SD: one value over the window (the test's scale there, its
+    # median), so that a large level is not made uneven by the scale's own variation
+    sc = float(np.median(zs.scale(idx))) * (E_SD / E_TAIL_SD)
+    L = b - a + 1
+    best = np.inf
+    for w in range(L, max(L, MAX_BURST) + 1):
+        for i0 in range(b - w + 1, a + 1):
+            inb = (idx >= i0) & (idx < i0 + w)
+            if not inb.any():
+                continue
+            z = np.empty(len(idx))
+            for m, i in enumerate(idx):
+                j = np.arange(max(i - h, 0), min(i + h + 1, n))
+                j = j[good[j] & ((j < i0) | (j >= i0 + w))]
+                z[m] = (f[i] - np.median(f[j])) / sc if len(j) else 0.0
+            lev = float(z[inb].mean())
+            r = float((z[~inb] ** 2).sum() + ((z[inb] - lev) ** 2).sum())
+            best = min(best, r)
+    # the bound, calibrated on the record around it: where the structure moves the background's
+    # departures are larger and correlated over the window (not white noise); the same sum of
+    # squares over every other window of ``m`` samples within ``BAND_SCALE_S`` of it (no boxcar
+    # fitted) gives its median, and the bound rises by its ratio to the chi-square's median
+    m = len(idx)
+    dof = m - 1
+    half = int(round(BAND_SCALE_S * fs))
+    lo2, hi2 = max(a - half, 0), min(b + half + 1, n)
+    q = np.where(good[lo2:hi2], e[lo2:hi2] / sc, 0.0) ** 2
+    R = np.convolve(q, np.ones(m), mode="valid")          # R[k]: window lo2 + k .. + m - 1
+    start = np.arange(lo2, lo2 + len(R))
+    away = (start + m <= a - 1) | (start >= b + 2)
+    c = 1.0
+    if away.sum() >= 20:
+        c = max(1.0, float(np.median(R[away])) / float(stats.chi2.median(m)))
+    return best <= c * float(stats.chi2.ppf(1.0 - alpha, dof))
 
 
 def _departs_both_sides(f, good, a, b, thr, m=5):
