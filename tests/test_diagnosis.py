@@ -270,3 +270,23 @@ def test_figures_and_json_written(results, tmp_path):
     res.write_json(tmp_path / "report.json")
     assert (tmp_path / "fig" / "mismatch_map_before.png").stat().st_size > 1000
     assert json.loads((tmp_path / "report.json").read_text())["verdict"] == res.verdict
+
+
+def test_parallel_tasks_return_the_serial_results_in_order(monkeypatch):
+    """The diagnosis's independent steps on forked workers (diagnosis._parallel): each task
+    computes from the state forked with it and returns its own result, in task order; a
+    worker count that is not a whole number is one clear error."""
+    from grillage_lib.diagnosis._parallel import n_jobs, run_all
+    rng = np.random.default_rng(7)
+    data = [rng.standard_normal((200, 5)) for _ in range(5)]
+    tasks = [lambda a=a, k=k: (k, np.linalg.svd(a, compute_uv=False)) for k, a in enumerate(data)]
+    serial = run_all(tasks, jobs=1)
+    forked = run_all(tasks, jobs=2)
+    assert [k for k, _ in forked] == list(range(5))
+    for (_, s1), (_, s2) in zip(serial, forked):
+        assert np.array_equal(s1, s2)          # the same arithmetic, bit for bit
+    monkeypatch.setenv("GRILLAGE_DIAGNOSIS_JOBS", "two")
+    with pytest.raises(ValueError, match="GRILLAGE_DIAGNOSIS_JOBS"):
+        n_jobs()
+    monkeypatch.setenv("GRILLAGE_DIAGNOSIS_JOBS", "1")
+    assert n_jobs() == 1

@@ -1,6 +1,7 @@
 """``diagnose``: locate, name, model, show (see the package docstring)."""
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 import warnings
@@ -94,14 +95,48 @@ def metrics(prob, runs, preds):
             "samples": int(n)}
 
 
+_RUN_STATE = ("zero", "speed", "lane", "dspeed", "dlane", "arrival", "fit0", "t_cross",
+              "dspeed_free", "dlane_free")
+
+
+def _per_run(prob, runs, step):
+    """``step(run)`` for every run, independent per run (on the cores, :mod:`._parallel`):
+    each run's located state (:data:`_RUN_STATE`) is set from the task's result, and the
+    workers' simulation counts are added to the forward model's. Returns the steps' values."""
+    from ._parallel import run_all
+    fw = prob.fw
+
+    def task(r):
+        def go():
+            n0, s0 = fw.n_sims, fw.sim_s
+            v = step(r)
+            return {k: getattr(r, k) for k in _RUN_STATE}, v, fw.n_sims - n0, fw.sim_s - s0
+        return go
+
+    n0 = fw.n_sims
+    out = run_all([task(r) for r in runs])
+    serial = fw.n_sims != n0                 # the tasks ran here (counted already)
+    vals = []
+    for r, (state, v, n, s) in zip(runs, out):
+        for k, x in state.items():
+            setattr(r, k, x)
+        if not serial:
+            fw.n_sims += n
+            fw.sim_s += s
+        vals.append(v)
+    return vals
+
+
 def _nuisances(prob, base, runs, b, vehicles):
     """Locate each run's nuisances under the engineer's model: zero and noise from the record
     before arrival, blank speed and path, arrival time, the speed and path within the notes'
-    precision; sets each run's fit window and crossing time. Returns (noise, arrival SDs)."""
+    precision; sets each run's fit window and crossing time. Returns (noise, arrival SDs).
+    Each run is located on its own between the poolings of the noise (:func:`_per_run`)."""
     sensors = prob.ctx.sensors
     sig0 = np.median([robust_sigma(r) for r in runs], axis=0)
     prob.set_noise(Noise(sig0, np.ones(len(sensors))))
-    for r in runs:
+
+    def first(r):
         # provisional zero and noise from the first samples; blank speed and path first (the
         # arrival, hence the pre-arrival window, depends on them)
         r.zero = provisional_zero(r)
@@ -116,6 +151,26 @@ def _nuisances(prob, base, runs, b, vehicles):
             if r.speed_blank:
                 prob.search_blank(base, r, "speed", local=True)
         r.arrival, _ = prob.fit_arrival(base, r, coarse=True)
+
+    def again(r):
+        if r.speed_blank:
+            prob.search_blank(base, r, "speed", local=True)
+        if r.lane_blank:
+            prob.search_blank(base, r, "lane", local=True)
+        r.arrival, _ = prob.fit_arrival(base, r)
+
+    def last(r):
+        r.fit0 = int(np.searchsorted(r.t, r.arrival - 0.05))
+        prob.refine_kinematics(base, r)
+        r.arrival, sd = prob.fit_arrival(base, r)
+        veh = vehicles[r.id]
+        # until the last axle leaves the span (an oblique mesh: the far bearing line runs
+        # across the deck, as Forward.response has it)
+        r.t_cross = (b.span_m + float(veh.wheel_x_m.max()) + abs(math.tan(b.skew_rad))
+                     * (b.right_edge_m - b.left_edge_m)) / prob.setting(base, r).speed
+        return sd
+
+    _per_run(prob, runs, first)
     sigmas = {}
     for it in range(2):
         for r in runs:
@@ -123,22 +178,9 @@ def _nuisances(prob, base, runs, b, vehicles):
             sigmas[r.id] = sd
         noise = pooled_noise(runs, sigmas)
         prob.set_noise(noise)
-        for r in runs:
-            if r.speed_blank:
-                prob.search_blank(base, r, "speed", local=True)
-            if r.lane_blank:
-                prob.search_blank(base, r, "lane", local=True)
-            r.arrival, _ = prob.fit_arrival(base, r)
-    arr_sd = {}
-    for r in runs:
-        r.fit0 = int(np.searchsorted(r.t, r.arrival - 0.05))
-        prob.refine_kinematics(base, r)
-        r.arrival, arr_sd[r.id] = prob.fit_arrival(base, r)
-        veh = vehicles[r.id]
-        # until the last axle leaves the span (an oblique mesh: the far bearing line runs
-        # across the deck, as Forward.response has it)
-        r.t_cross = (b.span_m + float(veh.wheel_x_m.max()) + abs(math.tan(b.skew_rad))
-                     * (b.right_edge_m - b.left_edge_m)) / prob.setting(base, r).speed
+        _per_run(prob, runs, again)
+    sds = _per_run(prob, runs, last)
+    arr_sd = {r.id: sd for r, sd in zip(runs, sds)}
     return noise, arr_sd
 
 
@@ -276,8 +318,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         top = sorted(best_per_id.values(), key=lambda s: -s.dbic)[:SCREEN_TOP]
         if not top:
             break
-        trials = []
-        for s in top:
+        def trial_fit(s):
             trial = active + [(s.cand, s.x)]
             kin = s.cand.id in ("speed_error", "lateral_offset")
             keep_kin = {r.id: (r.dspeed, r.dlane) for r in cal}
@@ -303,6 +344,20 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
             for r in cal:
                 r.dspeed, r.dlane = keep_kin[r.id]
             eff, where = effect_of(prob, cal, fr, s.cand)
+            return dataclasses.replace(fr, active=None), eff, where, fw.n_sims, fw.sim_s
+
+        # the round's trial fits are independent of each other (on the cores, ._parallel)
+        from ._parallel import run_all
+        n0, s0 = fw.n_sims, fw.sim_s
+        done = run_all([lambda s=s: trial_fit(s) for s in top])
+        serial = fw.n_sims != n0
+        trials = []
+        for s, (fr, eff, where, n_end, s_end) in zip(top, done):
+            if not serial:
+                fw.n_sims += n_end - n0
+                fw.sim_s += s_end - s0
+            trial_cands = [c for c, _ in active] + [s.cand]
+            fr.active = [(c, x) for c, x in zip(trial_cands, fr.x)]
             fr.effect_sigma, fr.effect_where = eff, where
             dchi2 = current.chi2 - fr.chi2
             dbic = dchi2 - scr.penalty(s.cand)
@@ -335,8 +390,8 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         current = fr
         fr.apply(cal)
         st = MM.realise(ctx, active)
-        for r in cal:                  # the within-precision nuisances under the new model
-            prob.refine_kinematics(st, r, iters=1)
+        # the within-precision nuisances under the new model (each run on its own)
+        _per_run(prob, cal, lambda r, st=st: prob.refine_kinematics(st, r, iters=1))
         pc = preds_for(st, cal)
         current.chi2 = float(sum(np.sum(prob.whitened(r, pc[r.id]) ** 2) for r in cal))
         current.nuis = {r.id: (r.arrival, r.dspeed, r.dlane) for r in cal}

@@ -633,6 +633,34 @@ class Fitter:
                          sd_parts=parts, r=r0)
 
 
+def fit_all(fitter, trials, **kw):
+    """``[fitter.fit(t, **kw) for t in trials]`` for independent trial sets, on the cores
+    (:mod:`._parallel`: the same numbers as the serial loop); the workers' simulation counts
+    are added to the forward model's."""
+    import dataclasses
+
+    from ._parallel import run_all
+    fw = fitter.prob.fw
+    n0, s0 = fw.n_sims, fw.sim_s
+
+    def task(t):
+        def go():
+            fr = fitter.fit(t, **kw)
+            return dataclasses.replace(fr, active=None), fw.n_sims, fw.sim_s
+        return go
+
+    out = run_all([task(t) for t in trials])
+    serial = fw.n_sims != n0
+    fits = []
+    for t, (fr, n_end, s_end) in zip(trials, out):
+        if not serial:
+            fw.n_sims += n_end - n0
+            fw.sim_s += s_end - s0
+        fr.active = [(c, x) for (c, _), x in zip(t, fr.x)]
+        fits.append(fr)
+    return fits
+
+
 # ====================================================================== screening
 @dataclass
 class Screen:
@@ -967,12 +995,15 @@ class Screener:
             moves.sort(reverse=True)
             best = None
             s_ = grid.s_m
+            trials = []
             for gain, name, n0, n1 in moves[:2]:
                 new = MM.damage_candidate(prob.ctx, k, n0, n1, cand.n_alternatives)
                 l_new = min(0.85, loss * (s_[i1] - s_[i0]) / (s_[n1] - s_[n0]))
-                trial = [(c, xx) if j != k_dmg else (new, np.array([l_new]))
-                         for j, (c, xx) in enumerate(fit.active)]
-                fr = fitter.fit(trial, max_nfev=6, with_sd=False)
+                trials.append([(c, xx) if j != k_dmg else (new, np.array([l_new]))
+                               for j, (c, xx) in enumerate(fit.active)])
+            fits = fit_all(fitter, trials, max_nfev=6, with_sd=False)
+            for (gain, name, n0, n1), trial, fr in zip(moves[:2], trials, fits):
+                new = trial[k_dmg][0]
                 tried[(k, n0, n1)] = (fr.chi2, float(fr.x[k_dmg][0]), fr.r)
                 if log:
                     log(f"  damage {name}: {cand.label} -> {new.label}: chi2 {fit.chi2:.1f} -> "
