@@ -79,17 +79,13 @@ def test_packages_read_no_repository_file_relative_to_their_source(tmp_path):
 # the signature does not have, RT01 a function without a Returns section. Public: the names in
 # grillage_lib.__all__, thesis.__all__ and grillage_lib.sweep.__all__.
 DOC_CHECKS = {"PR01", "PR02", "RT01"}
-# public names whose modules are being rebuilt by others (dynamics, diagnosis) or have not had
+# public names whose modules are being rebuilt by others (diagnosis) or have not had
 # their Parameters/Returns written yet: each must leave this list when its docstring is done
 # (the test fails on a listed name that passes, so the list only shrinks)
 DOC_PENDING = {
     "grillage_lib.assembly.Model",
     "grillage_lib.assembly.assemble",
     "grillage_lib.diagnosis.pipeline.diagnose",
-    "grillage_lib.dynamics.SimulationResult",
-    "grillage_lib.dynamics.default_outputs",
-    "grillage_lib.dynamics.sensor_outputs",
-    "grillage_lib.dynamics.simulate",
     "grillage_lib.files.bridge_file.bridge_from_dict",
     "grillage_lib.files.bridge_file.load_bridge",
     "grillage_lib.files.recordings.Recordings",

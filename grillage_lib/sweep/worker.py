@@ -103,10 +103,10 @@ def case_results(settings: RunSettings, bridge, model) -> dict:
         docstring lists them).
     """
     from .. import criteria as C
-    from ..dynamics import _modes_below
+    from ..dynamics import modes_below
     from ..modal import solve_modes
     # the modes the runs use (cached on the model); at least three for the report
-    f = _modes_below(model, 3.0 * settings.f_max_hz, None).frequencies_hz
+    f = modes_below(model, 3.0 * settings.f_max_hz).frequencies_hz
     if len(f) < 3:
         f = solve_modes(model, 3).frequencies_hz
     y = lane_y(bridge, settings.lane)
