@@ -34,7 +34,21 @@ def _assemble(grid: Grid, ke: np.ndarray) -> sp.csr_matrix:
 
 @dataclass
 class Model:
-    """An assembled grillage: global matrices on all DOFs and on the free DOFs."""
+    """An assembled grillage: global matrices on all DOFs and on the free DOFs.
+
+    ``K`` and ``M`` (properties) are the free-DOF blocks (N/m, kg, in the DOFs' units).
+
+    Parameters
+    ----------
+    grid : Grid
+        The mesh and its bridge.
+    K_full, M_full : scipy.sparse.csr_matrix
+        Stiffness and mass on every DOF.
+    free, fixed : numpy.ndarray
+        The free and the supported DOF numbers (ascending).
+    cache : dict, optional
+        Results solved once per model (modes, factorisations), by request.
+    """
 
     grid: Grid
     K_full: sp.csr_matrix
@@ -95,9 +109,20 @@ def support_dofs(grid: Grid) -> np.ndarray:
 
 
 def assemble(bridge_or_grid, mass: str | None = None) -> Model:
-    """Assemble K and M (scipy.sparse) and apply the supports.
+    """Assemble K and M (scipy.sparse) and apply the supports (thesis section 3.1, book
+    chapter 3 "The slab-on-girder grillage").
 
-    ``mass`` overrides the bridge's mass model (``"consistent"`` or ``"lumped"``).
+    Parameters
+    ----------
+    bridge_or_grid : Bridge or Grid
+        The bridge (meshed as its file says) or a mesh of it.
+    mass : str, optional
+        Overrides the bridge's mass model: ``"consistent"`` or ``"lumped"``.
+
+    Returns
+    -------
+    Model
+        The assembled grillage.
     """
     grid = bridge_or_grid if isinstance(bridge_or_grid, Grid) else build_grid(bridge_or_grid)
     b = grid.bridge

@@ -26,14 +26,43 @@ def static_solve(model: Model, f_full: np.ndarray) -> np.ndarray:
 
 
 def static_wheels(model: Model, x, y, load_n) -> np.ndarray:
-    """Displacements under downward wheel loads ``load_n`` (N) at deck points (x, y)."""
+    """Displacements under downward wheel loads ``load_n`` (N) at deck points (x, y).
+
+    Parameters
+    ----------
+    model : Model
+        The assembled bridge.
+    x, y : array_like
+        The deck points (m).
+    load_n : array_like
+        The downward loads (N), one per point.
+
+    Returns
+    -------
+    numpy.ndarray
+        The static displacement vector ``K^-1 f`` on every DOF (m, rad).
+    """
     return static_solve(model, wheel_load_vector(model.grid, x, y, load_n))
 
 
 def deflection(model: Model, u: np.ndarray, x, y) -> np.ndarray:
     """Vertical displacement (m, up) at deck points (x, y) for displacement vector(s) ``u``.
 
-    ``u`` may be (n_dof,) or (n_dof, n_steps); the result is (n_points,) or (n_points, n_steps).
+    Read through the load-transfer operator (thesis eqs. 3.24-3.30).
+
+    Parameters
+    ----------
+    model : Model
+        The assembled bridge.
+    u : numpy.ndarray
+        Displacements on every DOF, (n_dof,) or (n_dof, n_steps).
+    x, y : array_like
+        The deck points (m).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_points,) or (n_points, n_steps), m.
     """
     d, c = point_operator(model.grid, x, y)
     if u.ndim == 1:
@@ -46,6 +75,15 @@ class GirderGauge:
 
     ``moment(u)`` gives N m; ``strain(u, z)`` the strain at height ``z`` (m) above the bottom
     face. Built once, it applies to a whole time history ``u`` (n_dof, n_steps).
+
+    Parameters
+    ----------
+    model : Model
+        The assembled bridge.
+    girder : int
+        The girder line (0-based).
+    s_m : float
+        The position along the girder line (m).
     """
 
     def __init__(self, model: Model, girder: int, s_m: float):

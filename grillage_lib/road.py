@@ -375,10 +375,22 @@ def generate_two_tracks(length_m, dx_m, roughness, track_spacing_m, *, seed, n_m
     coherence function of eq 3.59 (:func:`coherence_isotropic` with ``squared=False``) and the
     magnitude-squared coherence of the pair is ``gamma^2``.
 
-    Parameters are those of :func:`generate_profile` plus
-
+    Parameters
+    ----------
+    length_m, dx_m : float
+        Profile length and sample interval, m (as :func:`generate_profile`).
+    roughness : str or float
+        ISO 8608 class letter or ``Gd(n0)`` in m^3.
     track_spacing_m : float
         Lateral distance between the wheel tracks, m.
+    seed : int, numpy.random.SeedSequence or numpy.random.Generator
+        Passed to :func:`numpy.random.default_rng`.
+    n_min, n_max : float, optional
+        Lowest and highest spatial frequency, cycles/m (as :func:`generate_profile`).
+    n_components : int, optional
+        Number of bands (as :func:`generate_profile`).
+    waviness : float, optional
+        PSD exponent ``w`` (ISO 8608: 2).
     coherence : callable, optional
         ``gamma(n)`` (the square root of the magnitude-squared coherence) to use instead of
         the isotropic one, e.g. a measured coherence.
@@ -664,6 +676,27 @@ def road_for_run(roughness, *, seed, x_min_m, x_max_m, track_spacing_m, dx_m=0.0
     Random profiles start at ``x_min_m`` (bridge coordinates, x = 0 at the first bearing line) and
     cover at least to ``x_max_m``; the seed makes them reproducible. A measured file's x is taken
     in the same bridge coordinates.
+
+    Parameters
+    ----------
+    roughness : None, str, float or path
+        ``None`` or ``"none"``, an ISO 8608 class letter, ``Gd(n0)`` in m^3, or a profile file
+        (:func:`read_profile`).
+    seed : int
+        The random profile's seed.
+    x_min_m, x_max_m : float
+        The x range the profile must cover (m, bridge coordinates).
+    track_spacing_m : float
+        Lateral distance between the wheel tracks, m.
+    dx_m : float, optional
+        Sample interval, m.
+    waviness : float, optional
+        PSD exponent ``w`` (ISO 8608: 2).
+
+    Returns
+    -------
+    RoadTracks or None
+        The two tracks, or None for a smooth road.
     """
     if roughness is None or (isinstance(roughness, str) and roughness.lower() == "none"):
         return None

@@ -21,7 +21,19 @@ Q_ = ureg.Quantity
 
 
 class InputError(ValueError):
-    """A user input that cannot be used: names the file, the field and what was expected."""
+    """A user input that cannot be used: names the file, the field and what was expected.
+
+    Parameters
+    ----------
+    file : str or None
+        The file the input came from (None: given in code).
+    field : str
+        The field, dotted as in the file (``"girders[2].I"``).
+    expected : str
+        What the field must hold, in words.
+    got : object, optional
+        The value given.
+    """
 
     def __init__(self, file: str | None, field: str, expected: str, got=None):
         self.file = file
@@ -71,6 +83,24 @@ def parse_quantity(value, family: str, *, file: str | None = None, field: str = 
 
     Raises :class:`InputError` naming ``file`` and ``field`` for a bare number, a unit of the
     wrong family, an unparsable string, or a sign the field does not allow.
+
+    Parameters
+    ----------
+    value : str
+        A number with its unit, e.g. ``"92 ft"`` (``%`` for ratios).
+    family : str
+        The unit family (a key of :data:`FAMILIES`, e.g. ``"length"``).
+    file : str, optional
+        The file named in an error.
+    field : str, optional
+        The field named in an error.
+    positive, nonnegative : bool, optional
+        Require a value > 0 or >= 0.
+
+    Returns
+    -------
+    float
+        The value in the family's SI unit (m, Pa, kg/m, ...).
     """
     si_unit, example = FAMILIES[family]
     if isinstance(value, bool) or value is None:

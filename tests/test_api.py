@@ -79,29 +79,17 @@ def test_packages_read_no_repository_file_relative_to_their_source(tmp_path):
 # the signature does not have, RT01 a function without a Returns section. Public: the names in
 # grillage_lib.__all__, thesis.__all__ and grillage_lib.sweep.__all__.
 DOC_CHECKS = {"PR01", "PR02", "RT01"}
-# public names whose modules are being rebuilt by others (diagnosis) or have not had
-# their Parameters/Returns written yet: each must leave this list when its docstring is done
-# (the test fails on a listed name that passes, so the list only shrinks)
+# public names whose modules are being rebuilt by others (diagnosis, files.recordings, modal,
+# kernels, vehicles) and have not had their Parameters/Returns written yet: each must leave this
+# list when its docstring is done (the test fails on a listed name that passes, so the list only
+# shrinks)
 DOC_PENDING = {
-    "grillage_lib.assembly.Model",
-    "grillage_lib.assembly.assemble",
     "grillage_lib.diagnosis.pipeline.diagnose",
-    "grillage_lib.files.bridge_file.bridge_from_dict",
-    "grillage_lib.files.bridge_file.load_bridge",
     "grillage_lib.files.recordings.Recordings",
     "grillage_lib.files.recordings.load_recordings",
-    "grillage_lib.files.vehicle_file.load_vehicle",
-    "grillage_lib.files.vehicle_file.vehicle_from_dict",
     "grillage_lib.kernels.leaf_spring_force",
     "grillage_lib.modal.Modes",
     "grillage_lib.modal.solve_modes",
-    "grillage_lib.response.GirderGauge",
-    "grillage_lib.response.deflection",
-    "grillage_lib.response.static_wheels",
-    "grillage_lib.road.generate_two_tracks",
-    "grillage_lib.road.road_for_run",
-    "grillage_lib.units.InputError",
-    "grillage_lib.units.parse_quantity",
     "grillage_lib.vehicles.Vehicle",
     "grillage_lib.vehicles.moving_force",
     "grillage_lib.vehicles.natural_frequencies",

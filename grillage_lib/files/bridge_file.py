@@ -40,7 +40,18 @@ def _req(table, key, file, where):
 
 
 def load_bridge(path) -> Bridge:
-    """Read a bridge file of either form and return a validated :class:`Bridge`."""
+    """Read a bridge file of either form and return a validated :class:`Bridge`.
+
+    Parameters
+    ----------
+    path : str or path
+        A TOML bridge file, explicit or engineering form (the book's "Bridge file" page).
+
+    Returns
+    -------
+    Bridge
+        The validated bridge.
+    """
     doc = read_toml(path)
     return bridge_from_dict(doc, file=str(path))
 
@@ -50,7 +61,20 @@ def is_engineering_form(doc: dict) -> bool:
 
 
 def bridge_from_dict(doc: dict, file: str | None = None) -> Bridge:
-    """Build a :class:`Bridge` from a parsed bridge document (either form)."""
+    """Build a :class:`Bridge` from a parsed bridge document (either form).
+
+    Parameters
+    ----------
+    doc : dict
+        The parsed document (the book's "Bridge file" page).
+    file : str, optional
+        The file named in errors.
+
+    Returns
+    -------
+    Bridge
+        The validated bridge.
+    """
     if not isinstance(doc, dict) or not doc:
         raise InputError(file, "(file)", "a bridge document with a [bridge] table")
     if is_engineering_form(doc):

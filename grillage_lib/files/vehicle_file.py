@@ -71,13 +71,37 @@ def _check_keys(table, allowed, file, where, what="table"):
 
 
 def load_vehicle(path) -> Vehicle:
-    """Read a vehicle file and return a validated :class:`~grillage_lib.vehicles.Vehicle`."""
+    """Read a vehicle file and return a validated :class:`~grillage_lib.vehicles.Vehicle`.
+
+    Parameters
+    ----------
+    path : str or path
+        A TOML vehicle file.
+
+    Returns
+    -------
+    Vehicle
+        The validated vehicle.
+    """
     doc = read_toml(path)
     return vehicle_from_dict(doc, file=str(path))
 
 
 def vehicle_from_dict(doc: dict, file: str | None = None) -> Vehicle:
-    """Build a :class:`Vehicle` from a parsed vehicle document."""
+    """Build a :class:`Vehicle` from a parsed vehicle document.
+
+    Parameters
+    ----------
+    doc : dict
+        The parsed document.
+    file : str, optional
+        The file named in errors.
+
+    Returns
+    -------
+    Vehicle
+        The validated vehicle.
+    """
     try:
         return _build(doc, file)
     except InputError as exc:
