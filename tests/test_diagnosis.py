@@ -1,10 +1,11 @@
 """Diagnosis (issue 5): nuisance estimation, the forward model against OpenSees, the report's
-schema, and verdicts on small cases generated on the fly by the separate generator
+schema, and verdicts on four small cases made by the separate generator
 (generators/benchmark_cases.py: structural physics realised in OpenSeesPy, acquisition noise,
-anti-alias filter, records starting before arrival).
+anti-alias filter, records starting before arrival), committed under
+tests/data/diagnosis_small_cases/ with a test that the generator still makes them.
 
-Runtime: about 1.5-2 minutes (four 4-run cases on the 69 ft bridge: ~10 s to generate each,
-~5 s to diagnose each).
+Runtime: the four 4-run cases on the 69 ft bridge are diagnosed once per module (tens of seconds
+each); regenerating one case for the check takes about 30 s.
 """
 from __future__ import annotations
 
@@ -36,14 +37,60 @@ def gen():
     return generator_module("benchmark_cases")
 
 
+SMALL_CASES = ROOT / "tests" / "data" / "diagnosis_small_cases"
+
+
 @pytest.fixture(scope="module")
-def cases(gen, tmp_path_factory):
-    """The four small cases, generated once for this module."""
-    root = tmp_path_factory.mktemp("diagnosis_cases")
-    out = {}
-    for key, spec in gen.small_cases().items():
-        out[key] = gen.generate_case(spec, root, verbose=False)
-    return out
+def cases(gen):
+    """The four small cases: the generator's ``small_cases()``, committed (their README says
+    how they were made; the test below checks that the generator still makes them)."""
+    return {key: SMALL_CASES / spec.name for key, spec in gen.small_cases().items()}
+
+
+def _numbers_and_decimals(text):
+    """A record's rows as floats, and each column's printed decimals (its resolution)."""
+    lines = text.strip().splitlines()
+    rows = [line.split(",") for line in lines[1:]]
+    decimals = [len(c.partition(".")[2]) for c in rows[0]]
+    values = np.array([[float(c) if c else np.nan for c in r] for r in rows])
+    return lines[0], values, decimals
+
+
+def _same_json(a, b, rel=1e-9):
+    """Equal JSON documents, numbers to ``rel`` (values computed in floating point)."""
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(_same_json(a[k], b[k]) for k in a)
+    if isinstance(a, list):
+        return isinstance(b, list) and len(a) == len(b) and all(map(_same_json, a, b))
+    if isinstance(a, float) or isinstance(b, float):
+        return b == pytest.approx(a, rel=rel, abs=1e-12)
+    return a == b
+
+
+def test_committed_small_case_is_what_the_generator_makes(gen, tmp_path):
+    # the sensor-gain case (the cheapest: two static-vehicle OpenSees transients per run) made
+    # again from its seed equals the committed copy: text files exactly, the records to one unit
+    # of their last printed decimal (a rounding at the acquisition's resolution may flip on
+    # another machine's floating point; nothing larger may change)
+    import gzip
+
+    spec = gen.small_cases()["instrument"]
+    made = gen.generate_case(spec, tmp_path, verbose=False)
+    ref = SMALL_CASES / spec.name
+    files = sorted(p.relative_to(ref) for p in ref.rglob("*") if p.is_file())
+    assert files == sorted(p.relative_to(made) for p in made.rglob("*") if p.is_file())
+    for rel in files:
+        if rel.suffix == ".gz":
+            head0, a, dec = _numbers_and_decimals(gzip.open(ref / rel, "rt").read())
+            head1, b, _ = _numbers_and_decimals(gzip.open(made / rel, "rt").read())
+            assert head0 == head1 and a.shape == b.shape, rel
+            unit = 10.0 ** -np.array(dec, dtype=float)
+            assert np.array_equal(np.isnan(a), np.isnan(b)), rel
+            assert np.all(np.nan_to_num(np.abs(a - b)) <= 1.0001 * unit), rel
+        elif rel.name == "truth.json":
+            assert _same_json(_truth(ref), _truth(made)), rel
+        else:
+            assert (ref / rel).read_text() == (made / rel).read_text(), rel
 
 
 @pytest.fixture(scope="module")
