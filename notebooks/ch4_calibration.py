@@ -41,7 +41,8 @@ calibration_runs = ["1_7"]       # thesis 4.8 item 4: path 3 (B11) at 20 mph
 heldout_runs = ["1_8"]           # path 3 at 40 mph, not used to fit
 calibration_dt_s = 0.002         # time step of the calibration's runs (thesis.calibration: 2 ms)
 diagnosis_bridge_file = "data/bridges/i287_span_092ft_calibrated.toml"   # the model diagnosed
-benchmark_dir = "results/benchmark_cases"   # diagnosis cases with sealed answers (truth.json)
+benchmark_dir = "results/benchmark_cases"   # diagnosis cases with sealed answers (truth.json),
+                                 # made here when missing; data/benchmark_cases/ holds the six below
 # concealed cases diagnosed here (generated when missing; "all" for the 32 of
 # generators/benchmark_cases.py, as `python benchmarks/diagnosis_cases.py` does)
 benchmark_cases = ["case_07", "case_08", "case_20", "case_28", "case_30", "case_32"]
@@ -418,7 +419,8 @@ else:
 # pairs, two null cases and two decoys outside the library); each is diagnosed here from a
 # copy without its `truth.json` and scored as `benchmarks/diagnosis_cases.py` scores the
 # whole set (verdict, mechanism set, parameters within 10 % or twice the reported standard
-# deviation, held-out noise-normalised RMS at most 1.3).
+# deviation, held-out noise-normalised RMS at most 1.3). The six diagnosed here are in
+# `data/benchmark_cases/`, as the generator made them (its README gives the command).
 
 # %%
 def load_module(name, path):
@@ -439,7 +441,12 @@ if benchmark_cases and have("grillage_lib.diagnosis"):
     names = [c.name for c in gen.all_cases()]
     names = names if benchmark_cases == "all" else [n for n in names if n in benchmark_cases]
     bdir = ROOT / benchmark_dir
-    missing = [n for n in names if not (bdir / n / "truth.json").exists()]
+    committed = ROOT / "data" / "benchmark_cases"   # the six of the default list, as the generator made them
+
+    def case_dir(name):
+        return committed / name if (committed / name / "truth.json").exists() else bdir / name
+
+    missing = [n for n in names if not (case_dir(n) / "truth.json").exists()]
     if missing:                                  # made by other code than the diagnosis
         subprocess.run([sys.executable, str(ROOT / "generators/benchmark_cases.py"), "--out", str(bdir),
                         "--jobs", str(jobs), "--only", *missing], check=True, capture_output=True)
@@ -447,7 +454,7 @@ if benchmark_cases and have("grillage_lib.diagnosis"):
     def diagnose_blind(name):
         with tempfile.TemporaryDirectory(prefix="blind_") as tmp:
             blind = Path(tmp) / name
-            shutil.copytree(bdir / name, blind, ignore=shutil.ignore_patterns(
+            shutil.copytree(case_dir(name), blind, ignore=shutil.ignore_patterns(
                 "truth.json", "diagnosis.*", "figures"))
             t0 = time.perf_counter()
             res = diagnose(blind / "bridge.toml", blind)
@@ -455,7 +462,7 @@ if benchmark_cases and have("grillage_lib.diagnosis"):
 
     rows = []
     for name, rep, n_runs, n_sens, wall in Parallel(n_jobs=jobs)(delayed(diagnose_blind)(n) for n in names):
-        truth = json.loads((bdir / name / "truth.json").read_text())          # read by the scoring only
+        truth = json.loads((case_dir(name) / "truth.json").read_text())      # read by the scoring only
         sc = scorer.score_case(truth, rep)
         rows.append({"case": name, "runs_x_sensors": f"{n_runs} x {n_sens}",
                      "truth": scorer.label(truth["verdict"], sc["truth_ids"], truth.get("decoy")),
