@@ -72,7 +72,7 @@ $(BOOK_EXEC)/%.ipynb: notebooks/%.py book/_tools/run_notebook.py $(BOOK_LIB) | b
 
 $(BOOK_EXEC)/ch2_criteria.ipynb: $(wildcard data/criteria/* data/bridges/* data/vehicles/*)
 $(BOOK_EXEC)/ch3_model.ipynb: $(wildcard data/bridges/* data/vehicles/*)
-$(BOOK_EXEC)/ch4_calibration.ipynb: $(filter data/field_i287/% data/bridges/% data/vehicles/% data/benchmarks/% data/benchmark_cases/%,$(BOOK_DATA)) $(wildcard thesis/tables/* results/benchmark_cases/*/truth.json)
+$(BOOK_EXEC)/ch4_calibration.ipynb: $(filter data/field_i287/% data/bridges/% data/vehicles/% data/benchmarks/% data/benchmark_cases/% data/independent_truth/%,$(BOOK_DATA)) $(wildcard thesis/tables/* results/benchmark_cases/*/truth.json)
 $(BOOK_EXEC)/ch5_sweeps.ipynb: $(BOOK_DATA) $(wildcard thesis/tables/*)
 # chapter 7 reads the traffic study's cache (results/cache/traffic, filled by make traffic):
 # it reruns when the record, the spec, a bridge or a vehicle changes, not when the cache grows

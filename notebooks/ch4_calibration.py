@@ -46,12 +46,18 @@ benchmark_dir = "results/benchmark_cases"   # diagnosis cases with sealed answer
 # concealed cases diagnosed here (generated when missing; "all" for the 32 of
 # generators/benchmark_cases.py, as `python benchmarks/diagnosis_cases.py` does)
 benchmark_cases = ["case_07", "case_08", "case_20", "case_28", "case_30", "case_32"]
+# the independent set's null cases (generators/independent_truth.py: a shell deck on beam girders
+# in OpenSees, another model form than the grillage), committed: a bridge whose only difference
+# from the engineer's model is the model form itself
+independent_cases = ["ind_32", "ind_33", "ind_34"]
+independent_dir = "data/independent_truth/committed/cases"
 diagnose_field = True            # diagnose the I-287 recordings (about 4 min)
 jobs = 2                         # cases generated and diagnosed in parallel
 
 # %%
 if quick:
     benchmark_cases = []         # the diagnosis takes minutes per case: full build only
+    independent_cases = []
     diagnose_field = False
     calibration_dt_s = 0.004     # half the runs' steps: the quick book only has to run
 
@@ -421,6 +427,11 @@ else:
 # whole set (verdict, mechanism set, parameters within 10 % or twice the reported standard
 # deviation, held-out noise-normalised RMS at most 1.3). The six diagnosed here are in
 # `data/benchmark_cases/`, as the generator made them (its README gives the command).
+#
+# Beside them, the independent set's three null cases: load tests of a 45 ft, an 80 ft skewed
+# and a 120 ft plate-girder bridge made by `generators/independent_truth.py` with a shell deck
+# on beam girders (another model form than the grillage, as a real bridge is). Nothing is
+# concealed in them but that model form, so the right answer is `no_missing_physics`.
 
 # %%
 def load_module(name, path):
@@ -442,11 +453,19 @@ if benchmark_cases and have("grillage_lib.diagnosis"):
     names = names if benchmark_cases == "all" else [n for n in names if n in benchmark_cases]
     bdir = ROOT / benchmark_dir
     committed = ROOT / "data" / "benchmark_cases"   # the six of the default list, as the generator made them
+    indep = ROOT / independent_dir
+    sets = {**{n: "twin" for n in names}, **{n: "independent" for n in independent_cases}}
 
     def case_dir(name):
+        if sets[name] == "independent":
+            return indep / name
         return committed / name if (committed / name / "truth.json").exists() else bdir / name
 
     missing = [n for n in names if not (case_dir(n) / "truth.json").exists()]
+    absent = [n for n in independent_cases if not (case_dir(n) / "truth.json").exists()]
+    if absent:
+        raise FileNotFoundError(f"independent_cases {absent}: no <case>/truth.json under "
+                                f"{independent_dir} (the committed cases are {sorted(p.name for p in indep.glob('ind_*'))})")
     if missing:                                  # made by other code than the diagnosis
         subprocess.run([sys.executable, str(ROOT / "generators/benchmark_cases.py"), "--out", str(bdir),
                         "--jobs", str(jobs), "--only", *missing], check=True, capture_output=True)
@@ -461,18 +480,23 @@ if benchmark_cases and have("grillage_lib.diagnosis"):
             return name, res.report(), len(res.runs), len(res.sensors), time.perf_counter() - t0
 
     rows = []
-    for name, rep, n_runs, n_sens, wall in Parallel(n_jobs=jobs)(delayed(diagnose_blind)(n) for n in names):
+    for name, rep, n_runs, n_sens, wall in Parallel(n_jobs=jobs)(delayed(diagnose_blind)(n) for n in sets):
         truth = json.loads((case_dir(name) / "truth.json").read_text())      # read by the scoring only
         sc = scorer.score_case(truth, rep)
-        rows.append({"case": name, "runs_x_sensors": f"{n_runs} x {n_sens}",
+        rows.append({"set": sets[name], "case": name, "runs_x_sensors": f"{n_runs} x {n_sens}",
                      "truth": scorer.label(truth["verdict"], sc["truth_ids"], truth.get("decoy")),
                      "diagnosis": scorer.label(rep["verdict"], sc["got_ids"]),
                      "parameters_right": sc["params"], "heldout_rms_after": sc["heldout_rms"],
                      "pass": sc["pass"]})
     bench = save_table(pd.DataFrame(rows), "table_4_diagnosis_benchmarks")
-    display(Markdown(f"Concealed cases diagnosed here: {len(bench)} (`benchmark_cases`); right verdict, "
-                     f"mechanisms and parameters in {int(bench['pass'].sum())} of them. "
-                     "The full set of 32: `python benchmarks/diagnosis_cases.py`."))
+    right = bench.groupby("set", sort=False)["pass"].agg(["sum", "size"])
+    display(Markdown(
+        "Concealed cases diagnosed here, side by side: the twin set (realised on the engineer's own "
+        "grillage with another mass form) and the independent set's null cases (another model form). "
+        + "; ".join(f"{k}: right verdict, mechanisms and parameters in {int(r['sum'])} of {int(r['size'])}"
+                    for k, r in right.iterrows())
+        + ". The full sets: `python benchmarks/diagnosis_cases.py` (32 twin cases) and "
+        "`python benchmarks/diagnosis_cases.py --set independent`."))
     display(bench)
 elif not benchmark_cases:
     display(Markdown("> Quick mode: the concealed cases are diagnosed in the full build only."))
