@@ -183,6 +183,98 @@ def spike_power(folder: Path, sizes=(5, 7.5, 10, 15, 20, 30), trials=60, seed=7)
     return out
 
 
+def burst_matched(folders, sizes=(5.0, 7.5, 10.0), widths=(1, 2, 3, 4, 5), trials=40, seed=8):
+    """A burst-matched statistic against the Hampel bound, raw (before the shape, band and
+    shared-departure tests), on fault-free records and on laid boxcars.
+
+    On each record: the Hampel departure ``z`` in its noise SDs (the spike test's scale, the
+    larger of the record's noise scale and its local level, times ``E_TAIL_SD / E_SD``);
+    ``T_w(i) = sum z[i..i+w-1] / sqrt(w)`` for ``w`` = 1..5, each in its own MAD scale over the
+    record (the median filter correlates neighbouring departures); a record raises the burst
+    statistic where ``max |T_w|`` exceeds the Bonferroni bound for ``5 n`` tests at ``ALPHA``,
+    and the single-sample Hampel statistic where ``max |z|`` exceeds the bound for ``n``.
+    Returns the share of fault-free records each raises, the bound (in units of the
+    Bonferroni bound) at which 1 in 100 fault-free records raises each, and per size (noise SD
+    of the first 0.8 s, as the injector draws it) and width the share of laid boxcars each
+    reaches at the Bonferroni bound and at the 1-in-100 bound."""
+    import numpy as np
+    from grillage_lib.diagnosis import quality as Q
+    from grillage_lib.files.recordings import load_recordings
+    from scipy import ndimage
+
+    def stats_of(y, fs):
+        f = Q._fill(y)
+        e = f - ndimage.median_filter(f, size=2 * Q.HAMPEL_HALF + 1, mode="nearest")
+        sig = Q.noise_sd(y)
+        s_glob = Q.E_TAIL_MAD * 1.4826 * float(np.median(np.abs(e)))
+        d2 = np.diff(y, 2)
+        s_glob = max(s_glob, Q.E_TAIL_SD * 1.4826 * float(np.median(np.abs(d2 - np.median(d2))))
+                     / np.sqrt(6.0)) if sig > 0 else s_glob
+        w = max(5, int(round(Q.SCALE_WINDOW_S * fs)) | 1)
+        loc = ndimage.median_filter(np.abs(e), size=w, mode="nearest") * (1.4826 * Q.E_TAIL_MAD)
+        z = e / np.maximum(max(s_glob, 1e-300), loc) * (Q.E_TAIL_SD / Q.E_SD)
+        out = {}
+        for wd in widths:
+            T = np.convolve(z, np.ones(wd), mode="valid") / np.sqrt(wd)
+            s = 1.4826 * float(np.median(np.abs(T - np.median(T))))
+            out[wd] = np.abs(T) / max(s, 1e-300)
+        return np.abs(z), out
+
+    rng = np.random.default_rng(seed)
+    recs, n_ff, ff_h, ff_b, max_h, max_b = [], 0, 0, 0, [], []
+    for folder in folders:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            rec = load_recordings(folder)
+        for rid in rec.runs:
+            df = rec.record(rid)
+            fs = rec.runs[rid].fs_hz
+            for sid in rec.sensors:
+                if sid not in df.columns:
+                    continue
+                y = df[sid].to_numpy(float)
+                if np.isfinite(y).sum() < 100 or not Q.noise_sd(y) > 0:
+                    continue
+                n = int(np.isfinite(y).sum())
+                za, T = stats_of(y, fs)
+                k1 = Q.hampel_k(n)
+                kb = Q.hampel_k(n * len(widths))
+                n_ff += 1
+                mh, mb = float(np.max(za)), max(float(np.max(v)) for v in T.values())
+                ff_h += bool(mh > k1)
+                ff_b += bool(mb > kb)
+                max_h.append(mh / k1)
+                max_b.append(mb / kb)
+                recs.append((y, fs, n, k1, kb))
+    # the bounds at which 1 in 100 fault-free records raises each (their maxima's 99th
+    # percentile, in units of the Bonferroni bound): the comparison at one false-alarm rate
+    q_h, q_b = float(np.quantile(max_h, 0.99)), float(np.quantile(max_b, 0.99))
+    power = {}
+    for size in sizes:
+        for wd in widths:
+            hh = hb = hh1 = hb1 = 0
+            for _ in range(trials):
+                y, fs, n, k1, kb = recs[int(rng.integers(len(recs)))]
+                y = y.copy()
+                sd = float(np.nanstd(y[:int(0.8 * fs)], ddof=1))
+                i = int(rng.integers(int(0.1 * n), int(0.9 * n) - wd))
+                y[i:i + wd] += size * sd * (1 if rng.uniform() < 0.5 else -1)
+                za, T = stats_of(y, fs)
+                mh = float(np.max(za[i:i + wd]))
+                mb = max(float(np.max(v[max(i - w2 + 1, 0):i + wd])) for w2, v in T.items())
+                hh += mh > k1
+                hb += mb > kb
+                hh1 += mh > q_h * k1
+                hb1 += mb > q_b * kb
+            power[f"{size:g}sd_{wd}"] = {"hampel": hh / trials, "burst": hb / trials,
+                                         "hampel_at_1_in_100": hh1 / trials,
+                                         "burst_at_1_in_100": hb1 / trials}
+    return {"records": n_ff, "fault_free_raised_hampel": ff_h / max(n_ff, 1),
+            "fault_free_raised_burst": ff_b / max(n_ff, 1),
+            "bound_at_1_in_100_hampel": q_h, "bound_at_1_in_100_burst": q_b,
+            "laid": power}
+
+
 def diagnose_blind(folder: Path):
     from grillage_lib.diagnosis import diagnose
     with tempfile.TemporaryDirectory(prefix="blind_") as tmp:
@@ -198,6 +290,67 @@ def diagnose_blind(folder: Path):
     return rep, wall
 
 
+def _group_summaries(rows, summary, diagnosed=True):
+    """The fault-only and on-mechanism scores of the case rows, into ``summary``."""
+    for group in ("fault_only", "on_mechanism"):
+        g = [r for r in rows if r["group"] == group]
+        if not g:
+            continue
+        summary[group] = {
+            "cases": len(g), "faults_laid": sum(len(r["laid"]) for r in g),
+            "faults_reported": sum(sum(r["reported_each"]) for r in g),
+            "cases_all_reported": sum(r["all_reported"] for r in g),
+            "false_findings": sum(len(r["false_findings"]) for r in g),
+            "bridges": sorted({json.loads((base_folder(r["base"]) / "truth.json").read_text())
+                               ["bridge"] for r in g})}
+        if diagnosed:
+            summary[group]["pass"] = sum(r["pass"] for r in g)
+            if group == "fault_only":
+                summary[group]["verdict_no_missing_physics"] = sum(
+                    r["verdict"] == "no_missing_physics" for r in g)
+                summary[group]["heldout_within_0_05"] = sum(r["heldout_within_0_05"] for r in g)
+            else:
+                summary[group]["mechanism_scored_pass"] = sum(r["score"]["pass"] for r in g)
+        print(f"{group}: {json.dumps(summary[group])}", flush=True)
+
+
+def _write_scores(summary, rows, suffix=""):
+    (OUT / f"score{suffix}.json").write_text(json.dumps({"summary": summary, "cases": rows},
+                                                        indent=2, default=str) + "\n")
+    md = ["| case | base | laid | reported | other findings | verdict | held-out rms (fault-free) | pass |",
+          "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        laid = "; ".join(f"{x['kind']} {x['sensor']} {x['run']}" for x in r["laid"])
+        md.append(f"| {r['case']} | {r['base']} | {laid} | {sum(r['reported_each'])}/"
+                  f"{len(r['reported_each'])} | {len(r['false_findings'])} | "
+                  f"{r.get('verdict', '')} | {r.get('heldout_rms', '')} "
+                  f"({r.get('heldout_rms_fault_free', '')}) | {r.get('pass', '')} |")
+    (OUT / f"score{suffix}.md").write_text("\n".join(md) + "\n")
+
+
+def merge(tags):
+    """score.json and score.md from the part files ``score_TAG.json`` of runs made on the same
+    rules (e.g. the fault cases split over two runs, the fault-free pass in a third): the case
+    rows joined (a case in two parts: the later part's row), the group scores recomputed, the
+    other summary entries taken from the parts that have them (later parts win)."""
+    summary, rows = {}, {}
+    for t in tags:
+        d = json.loads((OUT / f"score_{t}.json").read_text())
+        for r in d["cases"]:
+            rows[r["case"]] = r
+        for k, v in d["summary"].items():
+            if k == "fault_free" and not v.get("cases"):
+                continue                   # a part that skipped the fault-free pass
+            if k not in ("fault_only", "on_mechanism"):
+                summary[k] = v
+    order = [n for n, *_ in FAULT_ONLY + ON_MECHANISM]
+    rows = sorted(rows.values(), key=lambda r: order.index(r["case"]))
+    summary["merged_from"] = [f"score_{t}.json" for t in tags]
+    _group_summaries(rows, summary, all("verdict" in r for r in rows))
+    _write_scores(summary, rows)
+    return summary
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--only", nargs="*", default=None, help="fault case names")
@@ -208,6 +361,9 @@ def main(argv=None):
                    "score_partK.json)")
     p.add_argument("--power", action="store_true",
                    help="measure the share of single-sample spikes found, by size (case_30)")
+    p.add_argument("--burst", action="store_true",
+                   help="measure a burst-matched statistic (sum over 1-5 samples) against the "
+                        "Hampel bound, raw, on the fault-free cases and on laid boxcars")
     p.add_argument("--reuse-base", action="store_true",
                    help="reuse a fault-free base case's diagnosis made by an earlier run")
     p.add_argument("--tag", default="", help="suffix of the score files (score_TAG.json)")
@@ -220,7 +376,11 @@ def main(argv=None):
                         "ten blank paths: minutes)")
     p.add_argument("--no-generate", action="store_true",
                    help="skip fault cases whose base case is not on disk")
+    p.add_argument("--merge", nargs="*", default=None, metavar="TAG",
+                   help="write score.json/score.md from score_TAG.json files and stop")
     a = p.parse_args(argv)
+    if a.merge:
+        return merge(a.merge)
     inj = _load("fault_injector", ROOT / "generators" / "fault_injector.py")
     dc = _load("diagnosis_cases", ROOT / "benchmarks" / "diagnosis_cases.py")
     plan = [(n, b, f, s, "fault_only") for n, b, f, s in FAULT_ONLY] + \
@@ -286,7 +446,8 @@ def main(argv=None):
 
     # ---------------------------------------------------------------- 2-3. fault cases
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / ".gitignore").write_text("# made by benchmarks/fault_cases.py: not tracked\n*\n")
+    (OUT / ".gitignore").write_text("# made by benchmarks/fault_cases.py: only the scores are "
+                                     "tracked\n*\n!.gitignore\n!score.json\n!score.md\n")
     rows = []
     base_reports = {}
     for name, base, faults, seed, group in plan:
@@ -345,26 +506,7 @@ def main(argv=None):
                      f"{row['heldout_rms']:.3f} (fault-free {row['heldout_rms_fault_free']:.3f})"
                      f" {'PASS' if row['pass'] else 'FAIL'} {row['wall_s']:.0f} s")
         print(line, flush=True)
-    for group in ("fault_only", "on_mechanism"):
-        g = [r for r in rows if r["group"] == group]
-        if not g:
-            continue
-        summary[group] = {
-            "cases": len(g), "faults_laid": sum(len(r["laid"]) for r in g),
-            "faults_reported": sum(sum(r["reported_each"]) for r in g),
-            "cases_all_reported": sum(r["all_reported"] for r in g),
-            "false_findings": sum(len(r["false_findings"]) for r in g),
-            "bridges": sorted({json.loads((base_folder(r["base"]) / "truth.json").read_text())
-                               ["bridge"] for r in g})}
-        if not a.no_diagnosis:
-            summary[group]["pass"] = sum(r["pass"] for r in g)
-            if group == "fault_only":
-                summary[group]["verdict_no_missing_physics"] = sum(
-                    r["verdict"] == "no_missing_physics" for r in g)
-                summary[group]["heldout_within_0_05"] = sum(r["heldout_within_0_05"] for r in g)
-            else:
-                summary[group]["mechanism_scored_pass"] = sum(r["score"]["pass"] for r in g)
-        print(f"{group}: {json.dumps(summary[group])}", flush=True)
+    _group_summaries(rows, summary, not a.no_diagnosis)
 
     # ---------------------------------------------------------------- detection power of spikes
     for name, folder in (("case_30", CASES / "case_30"),
@@ -373,6 +515,13 @@ def main(argv=None):
             summary[f"spike_detection_share_{name}"] = spike_power(folder)
             print(f"single-sample spikes found (record checks, {name}, 60 per size): "
                   f"{summary[f'spike_detection_share_{name}']}", flush=True)
+
+    if a.burst:
+        folders = [c for set_, fo in SETS.items() if fo.is_dir() and (not a.sets or set_ in a.sets)
+                   for c in sorted(fo.iterdir()) if (c / "truth.json").exists()]
+        summary["burst_matched"] = burst_matched(folders)
+        print(f"burst-matched statistic (raw, {len(folders)} fault-free cases): "
+              f"{json.dumps(summary['burst_matched'])}", flush=True)
 
     # ---------------------------------------------------------------- 4. cost on the field folder
     field = ROOT / "data" / "field_i287"
@@ -390,17 +539,7 @@ def main(argv=None):
         summary["field_i287_findings"] = st2.report()
         print(f"  with the model: {summary['field_i287_with_model_s']} s; findings "
               f"{len(st2.findings)}", flush=True)
-    (OUT / f"score{suffix}.json").write_text(json.dumps({"summary": summary, "cases": rows}, indent=2,
-                                               default=str) + "\n")
-    md = ["| case | base | laid | reported | other findings | verdict | held-out rms (fault-free) | pass |",
-          "|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        laid = "; ".join(f"{x['kind']} {x['sensor']} {x['run']}" for x in r["laid"])
-        md.append(f"| {r['case']} | {r['base']} | {laid} | {sum(r['reported_each'])}/"
-                  f"{len(r['reported_each'])} | {len(r['false_findings'])} | "
-                  f"{r.get('verdict', '')} | {r.get('heldout_rms', '')} "
-                  f"({r.get('heldout_rms_fault_free', '')}) | {r.get('pass', '')} |")
-    (OUT / f"score{suffix}.md").write_text("\n".join(md) + "\n")
+    _write_scores(summary, rows, suffix)
     return summary
 
 
