@@ -113,7 +113,10 @@ fault-free record (one channel in one run) under Gaussian noise by construction;
 (:func:`_level_pulse`): 0 false findings in 3004 records (26 fault-free cases of the
 benchmark, unseen, independent and committed sets, and the I-287 field folder; before it, 2:
 case_01's and case_29's 200 Hz accelerometer pulses behind 80 Hz filters, rising over two
-samples and decaying over three). What the level test costs (laid boxcars on case_29's 200 Hz
+samples and decaying over three); with the model (record and model checks, run on the final
+rules until the session's deadline): 0 in the 1726 records of the 13 cases done (every case of
+the benchmark set, bearing restraint, lateral offset and weak gauge included; unseen_07;
+ind_01), where case_01's pulse was the one false finding before. What the level test costs (laid boxcars on case_29's 200 Hz
 records, 30 per size and width, the record checks of one channel): single samples and strain
 bursts 0-7 % fewer found from 15 noise SDs up; accelerometer bursts of 3-5 samples 7-17 %
 fewer at 15-20 SDs (a burst laid where the passage moves the record fast, the running median
