@@ -27,13 +27,21 @@ over the crossing divided by the reference's peak: body acceleration, midspan de
 worst girder line) and wheel force. The time step is 1/1000 of the first period (at most
 0.1 ms), so the Newmark error is far below the truncation error measured here.
 
-Prints a table and one JSON line with the worst errors per bridge. Run:
+The default modal path keeps at least one mode per girder line
+(:func:`grillage_lib.dynamics.modal_floor`): on the grid at 30 Hz the fifth mode (52 Hz) lies
+above the 48 Hz cut-off, and without it the midspan deflection was 0.29 % of its peak off.
+
+Prints a table and one JSON line with the worst errors per bridge; ``--csv PATH`` writes the
+rows too. ``--ref-cache DIR`` keeps each reference solution in DIR, keyed by the case and a
+digest of the model's K and M (a grid reference takes from 20 s to several minutes). Run:
 ``.venv/bin/python benchmarks/modal_accuracy.py [--quick] [--bridges beam,grid]``
 (quick: f1 in 2, 5, 20 Hz, one speed, 30 m/s).
 """
 from __future__ import annotations
 
 import argparse
+import csv
+import hashlib
 import json
 import sys
 import time
@@ -119,8 +127,26 @@ def _err(x, ref):
     return float(np.max(np.abs(x - ref)) / np.max(np.abs(ref)))
 
 
+def _cached(cache, model, key, solve):
+    """The reference ``solve()``, from ``cache`` (a folder, or None) when the same case on the
+    same K and M was solved before."""
+    if cache is None:
+        return solve()
+    h = hashlib.sha1(repr(key).encode())
+    for A in (model.K.tocsr(), model.M.tocsr()):
+        h.update(A.indptr.tobytes() + A.indices.tobytes() + A.data.tobytes())
+    path = Path(cache) / f"ref_{h.hexdigest()[:16]}.npz"
+    if path.exists():
+        z = np.load(path)
+        return tuple(z[f"a{i}"] for i in range(len(z.files)))
+    out = solve()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez(path, **{f"a{i}": x for i, x in enumerate(out)})
+    return out
+
+
 def case(kind: str, f1_hz: float, ratio: float, v: float, models: dict,
-         full: bool = False) -> dict:
+         full: bool = False, ref_cache=None) -> dict:
     L = span_for(f1_hz)
     mv = ratio * MASS_KG_M * L
     veh = sprung(mv, mv * (2 * np.pi * BODY_HZ) ** 2)
@@ -133,14 +159,16 @@ def case(kind: str, f1_hz: float, ratio: float, v: float, models: dict,
     if kind == "beam":
         om = (np.arange(1, REF_MODES + 1) * np.pi / L) ** 2 * np.sqrt(EI / MASS_KG_M)
         atol = np.concatenate([np.full(REF_MODES, 1e-9), 1e-9 * om, [1e-9, 1e-7]])
-        t, w_ref, a_ref = sprung_mass_on_beam(L, EI, MASS_KG_M, v, mv, veh.tire_k[0],
-                                              n_modes=REF_MODES, rtol=1e-6, atol=atol)
+        t, w_ref, a_ref = _cached(ref_cache, model, ("beam", L, v, mv, REF_MODES), lambda: (
+            sprung_mass_on_beam(L, EI, MASS_KG_M, v, mv, veh.tire_k[0], n_modes=REF_MODES,
+                                rtol=1e-6, atol=atol)))
         ref = (a_ref, w_ref[:, None], mv * G_ACC + mv * a_ref)   # F = W + m_s z''
     else:
         g = model.grid
-        t, w_ref, a_ref, F_ref = sprung_mass_on_grid(
-            model.K, model.M, model.free, g.s_m, g.y_m, lane, v, mv, veh.tire_k[0],
-            f_split_hz=GRID_SPLIT_HZ, dt_out=dt)
+        t, w_ref, a_ref, F_ref = _cached(
+            ref_cache, model, ("grid", L, lane, v, mv, GRID_SPLIT_HZ, dt), lambda: (
+                sprung_mass_on_grid(model.K, model.M, model.free, g.s_m, g.y_m, lane, v, mv,
+                                    veh.tire_k[0], f_split_hz=GRID_SPLIT_HZ, dt_out=dt)))
         ref = (a_ref, w_ref, F_ref)
     ref_s = time.perf_counter() - t0
     row = {"bridge": kind, "f1_hz": f1_hz, "span_m": round(L, 2), "mass_ratio": ratio,
@@ -211,6 +239,8 @@ def main(argv=None):
     ap.add_argument("--full", action="store_true", help="grid: the full-DOF path too")
     ap.add_argument("--ratios", default=None, help="comma-separated mass ratios")
     ap.add_argument("--speeds", default=None, help="comma-separated speeds (m/s)")
+    ap.add_argument("--csv", default=None, help="write the rows to this CSV file")
+    ap.add_argument("--ref-cache", default=None, help="folder keeping the reference solutions")
     args = ap.parse_args(argv)
     tractor = None
     if not args.no_tractor:
@@ -235,7 +265,8 @@ def main(argv=None):
         for f1 in f1s:
             for ratio in ratios:
                 for v in speeds:
-                    r = case(kind, f1, ratio, v, models, full=args.full)
+                    r = case(kind, f1, ratio, v, models, full=args.full,
+                             ref_cache=args.ref_cache)
                     rows.append(r)
                     print(f"{kind:6} {f1:4g} {r['span_m']:6.1f} {ratio:5.2f} {v:4g} "
                           f"{r['n_modes']:5d} | {100 * r['body_acc_rf']:10.3f} / "
@@ -256,6 +287,12 @@ def main(argv=None):
         s["cases"] = len(rs)
         summary[kind] = s
     print(json.dumps({"summary": summary, "tractor": tractor, "rows": rows}))
+    if args.csv:
+        keys = list(dict.fromkeys(k for r in rows for k in r))
+        with open(args.csv, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=keys)
+            w.writeheader()
+            w.writerows(rows)
     return rows
 
 

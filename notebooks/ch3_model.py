@@ -747,6 +747,17 @@ sprung
 # long span needs them all, while the residual is exact for any number of modes kept and costs
 # no more time steps.
 #
+# A floor on the number of modes answers a different shortfall, on short, stiff decks. A
+# grillage of $n$ girder lines has its modes in families of $n$ (one per transverse shape of
+# the lines' deflections) for each number of longitudinal half-waves, and the first family
+# carries nearly all of a wheel's deflection. When its top lies above the cut-off (the
+# five-girder deck of `benchmarks/modal_accuracy.py` at 30 Hz: modes at 30.0, 30.3, 32.1,
+# 38.7 and 52.1 Hz against the 48 Hz cut-off), both corrections hold that mode's static
+# share, but not the free vibration each wheel sets going in it as it rolls onto the span
+# (about $v\,(\pi/L)/\omega$ of its static share, undamped): 0.29 % of the midspan peak at
+# 30 m/s, 0.017 % with the mode kept. So the modal path keeps at least one mode per girder
+# line (`grillage_lib.dynamics.modal_floor`).
+#
 # The check: the sprung mass of the previous section (body 2 Hz on its spring, rigid contact)
 # crossing beam lines of the same section whose span gives each first frequency
 # ($f_1 = \pi/(2L^2)\sqrt{EI/m}$), at 30 m/s, against the independent ODE on 20 analytic

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from grillage_lib.assembly import assemble
-from grillage_lib.dynamics import residual_wheel_flexibility, simulate
+from grillage_lib.dynamics import modal_floor, residual_wheel_flexibility, simulate
 from grillage_lib.files.bridge_file import bridge_from_dict
 from grillage_lib.modal import solve_modes
 from grillage_lib.reference import sprung_mass_on_beam
@@ -140,3 +140,47 @@ def test_long_flexible_span_body_acceleration_against_independent_ode(crossing):
     assert np.max(np.abs(a - a_ref)) < 3e-3 * np.max(np.abs(a_ref))
     assert np.max(np.abs(F - F_ref)) < 5e-3 * np.max(np.abs(F_ref))
     assert np.max(np.abs(w - w_ref)) < 1e-3 * np.max(np.abs(w_ref))
+
+
+def test_stiff_grid_keeps_one_mode_per_girder_line():
+    """A short, stiff five-girder deck (the beam's section split into five lines 2.5 m apart
+    with a 0.2 m slab, first frequency 30 Hz, 17.9 m) has its first family of modes at 30.0,
+    30.3, 32.1, 38.7 and 52.1 Hz: the fifth lies above the 48 Hz default cut-off. A force
+    rolling on off-centre at 30 m/s sets each mode vibrating; the static correction holds a
+    left-out mode's static share but not that free vibration, so with 4 modes the midspan
+    deflections are 0.29 % of their peak off the full-DOF path (same step, every DOF), and
+    the default path, which keeps one mode per girder line (modal_floor), must be within the
+    acceptance limit of 0.1 % (measured against the full-DOF path: 0.016 % with 5 modes,
+    0.29 % with 4; 0.017 % against the independent grid reference for a sprung mass,
+    benchmarks/modal_accuracy.py)."""
+    f1 = 30.0
+    span = float(np.sqrt(np.pi / (2 * f1) * np.sqrt(EI / m)))
+    ys = (0.0, 2.5, 5.0, 7.5, 10.0)
+    doc = {"bridge": {"name": "stiff grid", "span": f"{span} m", "deck_left_y": "-1 m",
+                      "deck_right_y": "11 m"},
+           "girders": [{"y": f"{y} m", "E": "29.43 GPa", "I": f"{I / 5} m^4", "G": "11.3 GPa",
+                        "J": "0.01 m^4", "mass": f"{m / 5} kg/m", "z_na": "30 in"} for y in ys],
+           "transverse": {"E": "25 GPa", "thickness": "0.2 m"},
+           "mesh": {"n_long": 40}, "damping": {"ratio": "0 %"}}
+    model = assemble(bridge_from_dict(doc))
+    assert modal_floor(model) == 5
+    force = Vehicle("force", "moving_force", np.array([0.0]), np.array([0.0]),
+                    np.array([100e3]))
+    v, dt = 30.0, 1e-3 / f1
+    runs = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for name, kw in (("default", {}), ("four", {"n_modes": 4}), ("full", {"method": "full"})):
+            runs[name] = simulate(model, force, v, dt_s=dt, approach_m=0.0,
+                                  free_vibration_s=0.0, lane_offset_m=1.25, **kw)
+    assert runs["default"].n_modes == 5
+    sel = runs["full"].time_s <= span / v
+    mids = [k for k in runs["full"].disp if k.startswith("mid_g")]
+    ref = np.column_stack([runs["full"].disp[k][sel] for k in mids])
+
+    def err(r):
+        w = np.column_stack([r.disp[k][sel] for k in mids])
+        return np.max(np.abs(w - ref)) / np.max(np.abs(ref))
+
+    assert err(runs["default"]) < 1e-3
+    assert err(runs["four"]) > 2e-3
