@@ -383,7 +383,8 @@ def truth_rows(truth, found):
                          "found": gv if g is not None else "not found"})
     for mid in sorted(set(got) - {m["id"] for m in truth.get("mechanisms", [])}):
         rows.append({"mechanism": mid, "parameter": "", "truth": "not present", "found": "named"})
-    return pd.DataFrame(rows).astype(str)
+    # numbers stay floats, so that the table writer rounds them to the book's digits
+    return pd.DataFrame(rows).map(lambda v: v if v is None or isinstance(v, float) else str(v))
 
 
 if have("grillage_lib.diagnosis") and HAVE_FIELD and diagnose_field:

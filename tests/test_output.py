@@ -86,3 +86,43 @@ def test_results_tables_do_not_carry_last_digit_noise(tmp_path):
     assert texts[0][0] != texts[2][0] and texts[0][1] != texts[2][1]
     write_table_atomic(pd.DataFrame({"x": [1.0 + 3e-9]}), tmp_path / "h.csv")
     assert (tmp_path / "h.csv").read_text().splitlines()[1] == "1.000000003"
+
+
+def test_json_summaries_and_mixed_columns_are_rounded_too(tmp_path):
+    """The JSON summaries (``ch5_summary.json``) and a table column mixing words and numbers
+    carry the tables' significant digits: last-digit noise gives the same bytes, while
+    strings, integers and NaN are kept as they are."""
+    import json
+    import math
+
+    import numpy as np
+
+    from grillage_lib.files.output import (RESULTS_SIGNIFICANT_DIGITS, round_significant,
+                                           write_json_atomic, write_table_atomic)
+
+    assert RESULTS_SIGNIFICANT_DIGITS == 6
+    doc = {"ratio": 1.0000500395474667, "n": 29, "flag": True, "name": "ch5", "none": None,
+           "nested": [{"x": np.float64(-0.023338167772919232), "y": np.float32(0.1)},
+                      (0.7466666666666667, float("nan"))]}
+    r = round_significant(doc)
+    assert r["ratio"] == 1.00005 and r["n"] == 29 and type(r["n"]) is int
+    assert r["flag"] is True and r["name"] == "ch5" and r["none"] is None
+    assert r["nested"][0] == {"x": -0.0233382, "y": 0.1}
+    assert r["nested"][1][0] == 0.746667 and math.isnan(r["nested"][1][1])
+    texts = []
+    for k, rel in enumerate((0.0, 4e-11)):
+        d = {"a": [1.0000500395474667 * (1 + rel), 12345.678912 * (1 + rel)], "n": 5}
+        write_json_atomic(tmp_path / f"s{k}.json", d)
+        texts.append((tmp_path / f"s{k}.json").read_text())
+    assert texts[0] == texts[1]
+    assert json.loads(texts[0]) == {"a": [1.00005, 12345.7], "n": 5}
+    # a column of words and numbers (object dtype): numbers to six digits, words untouched
+    df = pd.DataFrame({"parameter": ["girder", "x_end_ft", "gain", "loss"],
+                       "found": ["B8", 61.08333333333332, 0.8881913725076833, float("nan")]})
+    out = ResultsFolder("res", root=tmp_path)
+    out.save_table(df, "mixed")
+    write_table_atomic(df, tmp_path / "mixed.csv", RESULTS_SIGNIFICANT_DIGITS)
+    text = (tmp_path / "res" / "tables" / "mixed.csv").read_text()
+    assert text == (tmp_path / "mixed.csv").read_text()
+    assert text.splitlines()[1:] == ["girder,B8", "x_end_ft,61.0833", "gain,0.888191", "loss,"]
+    assert df["found"].tolist()[1] == 61.08333333333332          # the input is not changed

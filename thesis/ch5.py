@@ -13,13 +13,13 @@ statistics are :func:`grillage_lib.sweep.case_statistics`.
 """
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 import numpy as np
 
-from grillage_lib.files.output import RESULTS_SIGNIFICANT_DIGITS, write_atomic, write_table_atomic
+from grillage_lib.files.output import (RESULTS_SIGNIFICANT_DIGITS, write_atomic, write_json_atomic,
+                                       write_table_atomic)
 from grillage_lib.sweep import case_statistics
 
 from .transcription import (THESIS_CH5, THESIS_CH5_AVERAGES, THESIS_CH5_SPAN_TO_DEPTH,
@@ -213,7 +213,7 @@ def ch5_report(table, tables_dir, spec):
                         f"{r.thesis_max_abs_accel_in_s2:.1f}, ours {r.accel_ci95_low:.1f}-"
                         f"{r.accel_ci95_high:.1f} in/s^2; {r.reason})"
                         for r in cov[~cov["inside"]].itertuples(index=False)]}
-    write_atomic(tables_dir / "ch5_summary.json", json.dumps(head, indent=2, default=float))
+    write_json_atomic(tables_dir / "ch5_summary.json", head)   # floats to the tables' digits
     write_atomic(tables_dir / "ch5_README.md", CH5_README.format(spec=spec.name,
                                                                  n=spec.realizations))
     return head
