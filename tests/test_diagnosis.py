@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import shutil
 from pathlib import Path
 
@@ -337,3 +338,21 @@ def test_parallel_tasks_return_the_serial_results_in_order(monkeypatch):
         n_jobs()
     monkeypatch.setenv("GRILLAGE_DIAGNOSIS_JOBS", "1")
     assert n_jobs() == 1
+
+
+def test_simulation_cache_bound_changes_no_result(results, cases, tmp_path, monkeypatch):
+    """The forward model keeps simulations up to a byte bound (least recently used dropped
+    first): a simulation is a pure function of its key, so a bound that forces recomputation
+    gives the same report, number for number; only the simulation count (timing) grows."""
+    from grillage_lib.diagnosis import forward as FW
+    monkeypatch.setattr(FW.Forward, "CACHE_BYTES", 4_000_000)    # a few simulations only
+    blind = tmp_path / cases["null"].name
+    shutil.copytree(cases["null"], blind, ignore=shutil.ignore_patterns("truth.json"))
+    bounded = diagnose(blind / "bridge.toml", blind)
+    a, b = results["null"].report(), bounded.report()
+    assert b["timing_s"]["simulations"] > a["timing_s"]["simulations"]   # it did recompute
+    name = re.escape(cases["null"].name)
+    a, b = (re.sub(r'[^"\s]*' + name, "CASE", json.dumps({k: v for k, v in rep.items()
+                                                          if k != "timing_s"}, sort_keys=True))
+            for rep in (a, b))                  # the copies' folders differ
+    assert a == b

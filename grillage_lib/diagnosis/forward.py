@@ -97,6 +97,10 @@ class SimResponse:
     t_cross: float            # time from arrival until the last axle leaves
 
 
+def _nbytes(res: SimResponse) -> int:
+    return res.tau.nbytes + res.P.nbytes + res.dP.nbytes
+
+
 @dataclass
 class ModelEntry:
     model: object
@@ -108,14 +112,22 @@ class ModelEntry:
 class Forward:
     """Simulated sensor histories for runs under bridges, with caching."""
 
+    CACHE_BYTES = 2_000_000_000   # simulated histories kept, at most (bytes)
+
     def __init__(self, sensors: list[SensorSpec], f_hi_hz: float, aa_hz: dict,
-                 cache_size: int = 4000):
+                 cache_size: int = 4000, cache_bytes: int | None = None):
         """``f_hi_hz``: the highest frequency the records resolve (the anti-alias corner, or
         0.45 fs); the model resolves up to ``min(f_hi_hz, F_CAP_HZ)`` (time step 1/20 of its
         period, at most 1 ms; modes to 2.5 times it integrated, the rest quasi-static). Above
         50 Hz neither the test vehicles nor the girder modes they excite carry measurable
         response: against OpenSees on the I-287 the residual of every channel is the same
-        with 50 and with 80 Hz (tests/test_diagnosis.py checks the agreement)."""
+        with 50 and with 80 Hz (tests/test_diagnosis.py checks the agreement).
+
+        ``cache_size`` and ``cache_bytes`` bound the simulations kept (least recently used
+        dropped first; default :attr:`CACHE_BYTES`, 2 GB): a simulation is a pure function of
+        its key, so the bound changes only how often one is computed again, never a result.
+        Unbounded by bytes, the I-287 field diagnosis (10 runs x 31 sensors, about 2,200
+        simulations of several MB each) held 16 GB."""
         self.sensors = sensors
         self.kinds = np.array([s.kind for s in sensors])
         self.f_hi = float(min(f_hi_hz, F_CAP_HZ))
@@ -123,8 +135,10 @@ class Forward:
         self.dt = min(1e-3, 1.0 / (20.0 * self.f_hi))
         self.aa_hz = aa_hz                 # run id -> corner (nan: none)
         self._models: dict = {}
-        self._sims: dict = {}
+        self._sims: OrderedDict = OrderedDict()
         self.cache_size = cache_size
+        self.cache_bytes = self.CACHE_BYTES if cache_bytes is None else int(cache_bytes)
+        self._sims_bytes = 0
         self.n_sims = 0
         self.sim_s = 0.0
         self._ops = OrderedDict()          # wheel point operators by grid and wheel positions
@@ -174,6 +188,7 @@ class Forward:
                round(t_after_s, 1))
         hit = self._sims.get(key)
         if hit is not None:
+            self._sims.move_to_end(key)
             return hit
         import time
         t0 = time.perf_counter()
@@ -212,13 +227,19 @@ class Forward:
             P = ss.sosfilt(sos, P, axis=0)
         dP = np.gradient(P, self.dt, axis=0)
         res = SimResponse(r.time_s, P, dP, t_cross)
-        if len(self._sims) >= self.cache_size:
-            for _ in range(self.cache_size // 4):
-                self._sims.pop(next(iter(self._sims)))
-        self._sims[key] = res
+        self._keep(key, res)
         self.n_sims += 1
         self.sim_s += time.perf_counter() - t0
         return res
+
+    def _keep(self, key, res: SimResponse):
+        """Keep a simulation, dropping the least recently used ones beyond the bounds."""
+        self._sims[key] = res
+        self._sims_bytes += _nbytes(res)
+        while self._sims and (len(self._sims) > self.cache_size
+                              or self._sims_bytes > self.cache_bytes):
+            _, old = self._sims.popitem(last=False)
+            self._sims_bytes -= _nbytes(old)
 
     @staticmethod
     def _wheels(bridge, veh, rs, r):
