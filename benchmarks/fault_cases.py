@@ -69,6 +69,26 @@ ON_MECHANISM = [
 ]
 
 
+N_DETECTORS = 7
+
+
+def _fault_free_summary(ff):
+    """The fault-free pass's summary from its case rows: records, false findings (with the
+    model and record alone) and the false-alarm rate they imply."""
+    n_records = sum(r["records"] for r in ff)
+    n_false = sum(len(r["findings"]) for r in ff)
+    n_det = N_DETECTORS
+    return {
+        "cases": len(ff), "records": n_records, "false_findings": n_false,
+        "sets": sorted({r["set"] for r in ff}),
+        "false_findings_record_alone": sum(len(r["findings_record_alone"]) for r in ff),
+        "false_alarm_rate_per_record_and_detector_upper_95": (
+            (3.0 if n_false == 0 else float("nan")) / max(n_records * n_det, 1)),
+        "false_alarm_rate_per_record_all_detectors": (
+            n_false / max(n_records, 1) if n_false else f"< {3.0 / max(n_records, 1):.1e} (95 %)"),
+        "cases_detail": ff}
+
+
 def base_folder(base: str) -> Path:
     """``case_30`` (benchmark set) or ``unseen:unseen_07``."""
     set_, _, name = base.rpartition(":")
@@ -143,10 +163,12 @@ def match(laid, found):
     return ok, extra
 
 
-def spike_power(folder: Path, sizes=(5, 7.5, 10, 15, 20, 30), trials=60, seed=7):
-    """Share of single-sample spikes the record checks find, by size (noise SD), on one
-    fault-free case: each trial lays one spike at a uniformly drawn time on a drawn channel of a
-    drawn run (strain and accel apart) and runs the record checks on that run."""
+def spike_power(folder: Path, sizes=(5, 7.5, 10, 15, 20, 30), trials=60, seed=7, widths=(1,)):
+    """Share of spikes the record checks find, by size (noise SD of the first 0.8 s, as the
+    injector draws it) and width (samples: one, or a burst of one level), on one fault-free
+    case: each trial lays one spike at a uniformly drawn time on a drawn channel of a drawn run
+    (strain and accel apart) and runs the record checks on that run. Keys ``kind_SIZEsd`` for
+    single samples, ``kind_SIZEsd_WIDTH`` for bursts."""
     import numpy as np
     from grillage_lib.diagnosis import quality as Q
     from grillage_lib.files.recordings import load_recordings
@@ -165,21 +187,22 @@ def spike_power(folder: Path, sizes=(5, 7.5, 10, 15, 20, 30), trials=60, seed=7)
     for kind in ("strain", "accel"):
         cols = [j for j, s in enumerate(ids) if kinds[s] == kind]
         for size in sizes:
-            hit = 0
-            for _ in range(trials):
-                r = runs[int(rng.integers(len(runs)))]
-                j = cols[int(rng.integers(len(cols)))]
-                t, Y = data[r]
-                Y = Y.copy()
-                n = len(t)
-                sd = float(np.nanstd(Y[:int(0.8 * rec.runs[r].fs_hz), j], ddof=1))
-                i = int(rng.integers(int(0.1 * n), int(0.9 * n)))
-                Y[i, j] += size * sd * (1 if rng.uniform() < 0.5 else -1)
-                f, _, _ = Q.record_faults({r: (t, Y)}, ids, kinds, {r: rec.runs[r].fs_hz},
-                                          aa={r: rec.runs[r].antialias_hz})
-                hit += any(x.kind == "spike" and x.sensor == ids[j] and x.index[0] <= i <= x.index[1]
-                           for x in f)
-            out[f"{kind}_{size:g}sd"] = hit / trials
+            for w in widths:
+                hit = 0
+                for _ in range(trials):
+                    r = runs[int(rng.integers(len(runs)))]
+                    j = cols[int(rng.integers(len(cols)))]
+                    t, Y = data[r]
+                    Y = Y.copy()
+                    n = len(t)
+                    sd = float(np.nanstd(Y[:int(0.8 * rec.runs[r].fs_hz), j], ddof=1))
+                    i = int(rng.integers(int(0.1 * n), int(0.9 * n) - w + 1))
+                    Y[i:i + w, j] += size * sd * (1 if rng.uniform() < 0.5 else -1)
+                    f, _, _ = Q.record_faults({r: (t, Y)}, ids, kinds, {r: rec.runs[r].fs_hz},
+                                              aa={r: rec.runs[r].antialias_hz})
+                    hit += any(x.kind == "spike" and x.sensor == ids[j]
+                               and x.index[0] <= i + w - 1 and x.index[1] >= i for x in f)
+                out[f"{kind}_{size:g}sd" + (f"_{w}" if w > 1 else "")] = hit / trials
     return out
 
 
@@ -333,16 +356,20 @@ def merge(tags):
     rules (e.g. the fault cases split over two runs, the fault-free pass in a third): the case
     rows joined (a case in two parts: the later part's row), the group scores recomputed, the
     other summary entries taken from the parts that have them (later parts win)."""
-    summary, rows = {}, {}
+    summary, rows, ff = {}, {}, []
     for t in tags:
         d = json.loads((OUT / f"score_{t}.json").read_text())
         for r in d["cases"]:
             rows[r["case"]] = r
         for k, v in d["summary"].items():
-            if k == "fault_free" and not v.get("cases"):
-                continue                   # a part that skipped the fault-free pass
-            if k not in ("fault_only", "on_mechanism"):
+            if k == "fault_free":
+                if v.get("cases"):
+                    ff.append(v)           # (a part that skipped the fault-free pass has none)
+            elif k not in ("fault_only", "on_mechanism"):
                 summary[k] = v
+    if ff:                                 # fault-free passes over different sets: joined
+        detail = {(r["set"], r["case"]): r for v in ff for r in v["cases_detail"]}
+        summary["fault_free"] = _fault_free_summary(list(detail.values()))
     order = [n for n, *_ in FAULT_ONLY + ON_MECHANISM]
     rows = sorted(rows.values(), key=lambda r: order.index(r["case"]))
     summary["merged_from"] = [f"score_{t}.json" for t in tags]
@@ -361,6 +388,8 @@ def main(argv=None):
                    "score_partK.json)")
     p.add_argument("--power", action="store_true",
                    help="measure the share of single-sample spikes found, by size (case_30)")
+    p.add_argument("--burst-power", action="store_true",
+                   help="share of laid bursts (2-5 samples, 5-15 noise SDs) the record checks find")
     p.add_argument("--burst", action="store_true",
                    help="measure a burst-matched statistic (sum over 1-5 samples) against the "
                         "Hampel bound, raw, on the fault-free cases and on laid boxcars")
@@ -427,18 +456,10 @@ def main(argv=None):
                 print(f"      without the model: {d}")
             for d in st.report():
                 print(f"      FALSE: {d}")
-    n_records = sum(r["records"] for r in ff)
-    n_false = sum(len(r["findings"]) for r in ff)
-    n_det = 7
-    summary["fault_free"] = {
-        "cases": len(ff), "records": n_records, "false_findings": n_false,
-        "sets": sorted({r["set"] for r in ff}),
-        "false_findings_record_alone": sum(len(r["findings_record_alone"]) for r in ff),
-        "false_alarm_rate_per_record_and_detector_upper_95": (
-            (3.0 if n_false == 0 else float("nan")) / max(n_records * n_det, 1)),
-        "false_alarm_rate_per_record_all_detectors": (
-            n_false / max(n_records, 1) if n_false else f"< {3.0 / max(n_records, 1):.1e} (95 %)"),
-        "cases_detail": ff}
+    summary["fault_free"] = _fault_free_summary(ff)
+    n_records = summary["fault_free"]["records"]
+    n_false = summary["fault_free"]["false_findings"]
+    n_det = N_DETECTORS
     print(f"fault-free cases: {len(ff)} ({', '.join(summary['fault_free']['sets'])}), "
           f"{n_records} records (channel x run): {n_false} false finding(s)"
           + (f"; rate per record and detector < {3.0 / max(n_records * n_det, 1):.1e} (95 %)"
@@ -510,11 +531,17 @@ def main(argv=None):
 
     # ---------------------------------------------------------------- detection power of spikes
     for name, folder in (("case_30", CASES / "case_30"),
-                         ("ind_34", SETS["independent"] / "ind_34")):   # 100 Hz; 200 Hz, 40 Hz
+                         ("ind_34", SETS["independent"] / "ind_34"),     # 100 Hz; 200 Hz, 40 Hz
+                         ("case_29", CASES / "case_29")):                # 200 Hz, 80 Hz
         if a.power and (folder / "truth.json").exists():
             summary[f"spike_detection_share_{name}"] = spike_power(folder)
             print(f"single-sample spikes found (record checks, {name}, 60 per size): "
                   f"{summary[f'spike_detection_share_{name}']}", flush=True)
+        if a.burst_power and (folder / "truth.json").exists():
+            summary[f"burst_detection_share_{name}"] = spike_power(
+                folder, sizes=(5, 6.5, 8, 10, 15), trials=40, seed=9, widths=(2, 3, 4, 5))
+            print(f"bursts found (record checks, {name}, 40 per size and width): "
+                  f"{summary[f'burst_detection_share_{name}']}", flush=True)
 
     if a.burst:
         folders = [c for set_, fo in SETS.items() if fo.is_dir() and (not a.sets or set_ in a.sets)

@@ -513,3 +513,81 @@ def test_a_pulse_through_the_filter_is_not_a_spike():
         cc = Q.check_channel(t, y2, fs, "A1", "r1", aa_hz=80.0)
         assert [(f.kind, f.index[0] <= 600 <= f.index[1] or f.index[0] <= 801 <= f.index[1]
                  or f.index[0] <= 1002 <= f.index[1]) for f in cc.findings] == [("spike", True)] * 3
+
+
+def test_a_weak_burst_on_a_strain_gauge_is_found():
+    """A burst of four samples at 6.5 noise SDs each, where no one sample clears the Hampel
+    bound with any margin (k = 5.3 for 1000 samples), laid before, during and after the passage
+    on six records (18 bursts): the burst statistic (its mean against the background
+    interpolated across it, 6.5 / 0.73 = 8.9 scales against k_b = 5.6) and its level test find
+    at least 16, and mask them; nothing else is raised. Measured: 17 of 18 (the one missed lies
+    on the record's steepest fall, 1.3 noise SDs a sample, where one jump of the slope fits it
+    within the level test's margin). The single-sample rule alone (``bursts=False``) finds at
+    most 2 (measured 0). Fault-free records raise nothing with the burst test on
+    (``test_fault_free_records_raise_nothing``)."""
+    sd = 0.7
+    found = found_old = 0
+    for seed in (3, 4, 5, 6, 7, 8):
+        t, y = record(seed)
+        for i0 in (120, 330, 700):            # before the vehicle, under the axles, after
+            y2 = y.copy()
+            y2[i0:i0 + 4] += 6.5 * sd * (1 if seed % 2 else -1)
+            cc = Q.check_channel(t, y2, FS, "S1", "r1")
+            hit = [f for f in cc.findings if f.kind == "spike"
+                   and f.index[0] <= i0 + 1 and f.index[1] >= i0 + 2]
+            assert len(cc.findings) == len(hit) <= 1, [f.as_dict() for f in cc.findings]
+            if hit:
+                found += 1
+                assert cc.mask[i0:i0 + 4].all() and cc.mask.sum() <= 4 + 2 + 2
+            old = Q.check_channel(t, y2, FS, "S1", "r1", bursts=False)
+            found_old += any(f.kind == "spike" for f in old.findings)
+    assert found >= 16 and found_old <= 2, (found, found_old)
+
+
+def test_burst_weights_pass_a_quadratic_background():
+    """The burst statistic's weights: the window's mean less the quadratic fitted to six
+    samples either side, so any quadratic background gives zero, a unit boxcar over the window
+    gives one, and white noise gives |c| (0.73 for four samples)."""
+    for w in Q.BURST_WIDTHS:
+        c = Q.burst_weights(w)
+        x = np.arange(len(c), dtype=float)
+        for poly in (np.ones_like(x), x, x ** 2):
+            assert abs(float(c @ poly)) < 1e-9 * float(np.abs(poly).max())
+        box = np.zeros(len(c))
+        box[Q.BURST_SIDE:Q.BURST_SIDE + w] = 1.0
+        assert float(c @ box) == pytest.approx(1.0, abs=1e-12)
+    assert np.linalg.norm(Q.burst_weights(4)) == pytest.approx(0.7296, abs=1e-3)
+
+
+def test_a_residual_spike_at_the_models_step_is_the_structures():
+    """At 200 Hz behind an 80 Hz filter an axle's entry steps the acceleration within a
+    sample. A prediction one sample late leaves the step in the residual as one sample of 10
+    noise SDs (where the record's own departure stays under the bound): the residual test would take it for a spike, but it lies at a step of the
+    prediction (``at_model_step``), so it is the structure's. The rule holds at the step alone
+    (within ``STEP_REACH`` samples), not where the prediction oscillates after it."""
+    fs = 200.0
+    rng = np.random.default_rng(7)
+    n = 1200
+    t = np.arange(n) / fs
+    sd = 0.3
+    i_step = 400
+    shape = np.where(np.arange(n) >= i_step, -10.0 * sd * np.exp(-(np.arange(n) - i_step) / 60.0)
+                     * np.cos(2 * np.pi * 6.0 * (np.arange(n) - i_step) / fs), 0.0)
+    late = np.roll(shape, 1)
+    late[:1] = 0.0
+    Y = (shape + sd * rng.standard_normal(n))[:, None]
+    P = {"r": late[:, None]}
+    assert Q.at_model_step(late, i_step, i_step, sd, fs)
+    assert not Q.at_model_step(late, 900, 900, sd, fs)
+    orig = Q.at_model_step
+    try:                                          # without the rule: a false spike
+        Q.at_model_step = lambda *a, **k: False
+        old = Q.residual_spikes([_Run("r", t, Y.copy(), fs)], ["A1"], ["accel"], P)
+    finally:
+        Q.at_model_step = orig
+    assert [(f.kind, f.index[0] <= i_step <= f.index[1]) for f in old] == [("spike", True)]
+    assert Q.residual_spikes([_Run("r", t, Y.copy(), fs)], ["A1"], ["accel"], P) == []
+    # the rule is the step's alone: nowhere else does the prediction step (its oscillation
+    # after the entry moves steadily), so a spike anywhere else stays a spike
+    near = [i for i in range(n) if Q.at_model_step(late, i, i, sd, fs)]
+    assert near and min(near) >= i_step - Q.STEP_REACH and max(near) <= i_step + Q.STEP_REACH + 1

@@ -64,7 +64,24 @@ From the record alone (:func:`record_faults`, any recordings folder):
   accelerometer) is the structure's too, and is restored; and the same test on the residual
   from the prediction (:func:`residual_spikes`) finds a spike the record's local scale hid
   (an accelerometer sampled at 100 Hz in the passage's vibration, where no band lies above
-  the corner), where the record's own departure stayed under the bound;
+  the corner), where the record's own departure stayed under the bound; but not where the
+  prediction itself steps (:func:`at_model_step`: an axle entering or leaving the deck, where
+  the structure's transient differs from the model's in size, timing and shape: a prediction
+  one sample late leaves the step in the residual as one sample), and a record spike at such
+  a step is restored as the structure's;
+* **bursts** on the smooth channels (strain, deflection, tilt): two to five samples of one
+  level, each under the single-sample bound, found by their mean against the background
+  interpolated across them (:func:`burst_candidates`: the quadratic through the six samples
+  either side; the statistic's scale is the largest of the noise's, its MAD over the record
+  and its local level, the 90th percentile of its size within 0.5 s as a scale), at the
+  Bonferroni bound for every window of every width; the burst must hold one level on that
+  background and fit it better than one jump of the slope would (:func:`_burst_level`: the
+  strain under a moving axle is continuous, its slope jumps where an axle crosses the gauge's
+  section or enters the span, a fault jumps the value), and where a band lies above the
+  corner, reach it as a spike does. Not on accelerometers: behind a 40 Hz filter at 100 Hz the
+  structure's own response to an axle is a burst of two or three samples, and the burst test
+  raised 45 false findings in the benchmark's 6684 fault-free records, every one an
+  accelerometer's during the passage (0 on strain);
 * **dead** -- a channel that shows nothing but noise in every run, while the other channels of
   its kind respond: the range of its 0.1 s moving average stays within what noise alone gives
   (``2 sqrt(2 ln m)`` standard deviations of the average over ``m`` blocks, times a margin of
@@ -163,6 +180,15 @@ BAND_TAPS = 31            # its zero-phase FIR high-pass (Kaiser window, beta 6:
 BAND_SCALE_S = 0.5        # window of the band output's local scale
 K_BAND_REST = 4.0         # residual (band scales) a spike's kernel may leave around it
 BAND_MIN = 0.2            # share of the Nyquist band above the cut-off the test needs
+K_STEP = 5.0              # a step of the prediction: its first difference over the running median
+STEP_MIN = 1.0            # ... and at least this many noise SDs
+STEP_REACH = 2            # ... within this many samples of a departure: the structure's
+BURST_WIDTHS = (2, 3, 4, 5)   # bursts the burst statistic tests (one sample: the Hampel rule)
+BURST_SIDE = 6            # samples either side the burst's background is fitted to ...
+BURST_DEG = 2             # ... by a polynomial of this degree
+KINK_ALPHA = 1e-2         # level at which a burst must fit better than a jump of the slope
+BURST_LOCAL_Q = 0.9       # the quantile of |T| around a burst that sets its local scale ...
+BURST_LOCAL_Z = 1.6449    # ... over that quantile of |N(0, 1)|
 KINDS = ("spike", "dropout", "flatline", "clipping", "dead", "polarity", "swapped")
 
 
@@ -276,9 +302,12 @@ class ChannelCheck:
 
 
 def check_channel(t: np.ndarray, y: np.ndarray, fs: float, sensor: str, run: str,
-                  alpha: float = ALPHA, aa_hz: float = float("nan")) -> ChannelCheck:
+                  alpha: float = ALPHA, aa_hz: float = float("nan"),
+                  bursts: bool = True) -> ChannelCheck:
     """Flat runs, clipping and spikes of one record (sensor units or SI: scale-free);
-    ``aa_hz``: the acquisition's anti-alias corner (runs.csv ``antialias_hz``; NaN unknown)."""
+    ``aa_hz``: the acquisition's anti-alias corner (runs.csv ``antialias_hz``; NaN unknown);
+    ``bursts``: also test bursts of two to five samples (:func:`burst_candidates`; a smooth
+    channel, a strain gauge's or a displacement's, not an accelerometer's)."""
     n = len(y)
     mask = np.zeros(n, bool)
     finds = []
@@ -396,21 +425,169 @@ def check_channel(t: np.ndarray, y: np.ndarray, fs: float, sensor: str, run: str
                         continue            # the band is not testable there (a gap nearby)
                     if not _band_departs(hp_s, h, a, b, k, fs) or not _kernel_alone(hp_s, h, a, b):
                         out[a:b + 1] = False
-        if out.any():
-            for a, b in _groups(np.flatnonzero(out), gap=1):
+        spikes = [(a, b) for a, b in _groups(np.flatnonzero(out), gap=1)] if out.any() else []
+        # bursts of two to five samples, each below the single-sample bound: the burst's mean
+        # against the background interpolated across it (:func:`burst_candidates`)
+        notes = {}
+        band = None
+        for a, b, zb_, kb in (burst_candidates(yy, good, sig, fs, alpha) if bursts else []):
+            if any(a <= b1 + 1 and b >= a1 - 1 for a1, b1 in spikes):
+                continue                   # already a spike
+            if not _burst_level(yy, good, a, b, sig, fs):
+                continue
+            if band is None:
+                band = band_z(yy, fs, aa_hz, full=True) or False
+            if band:
+                zb, hp_s, h = band
+                if np.isfinite(zb[max(a - 1, 0):b + 2]).all() and not (
+                        _band_departs(hp_s, h, a, b, k, fs) and _kernel_alone(hp_s, h, a, b)):
+                    continue
+            spikes.append((a, b))
+            notes[(a, b)] = (f"a burst of {b - a + 1} samples, its mean {zb_:.1f} scales off the "
+                             f"background interpolated across it (threshold {kb:.2f})")
+        if spikes:
+            for a, b in sorted(spikes):
                 a0, b0 = max(a - 1, 0), min(b + 1, n - 1)
                 mask[a0:b0 + 1] |= np.isfinite(y[a0:b0 + 1])
                 big = float(np.max(np.abs(e[a:b + 1])))
-                finds.append(Finding("spike", sensor, run, (t[a], t[b]), "masked",
-                                     f"{b - a + 1} sample(s) up to {big / max(s_glob, 1e-300):.1f} "
-                                     f"noise SDs off the running median (threshold {k:.2f})",
-                                     (a0, b0)))
+                finds.append(Finding("spike", sensor, run, (t[a], t[b]), "masked", notes.get(
+                    (a, b), f"{b - a + 1} sample(s) up to {big / max(s_glob, 1e-300):.1f} "
+                            f"noise SDs off the running median (threshold {k:.2f})"), (a0, b0)))
     # ---- response: range of the 0.1 s moving average in its noise SDs
     m = max(3, int(round(0.1 * fs)))
     yy = np.where(mask, np.nan, y)
     ma = ndimage.uniform_filter1d(_fill(yy), size=m, mode="nearest")
     resp = float(np.ptp(ma[np.isfinite(yy)])) / (sig / math.sqrt(m)) if sig > 0 else 0.0
     return ChannelCheck(finds, mask, False, sig, resp, zs)
+
+
+def burst_weights(w: int, m: int = BURST_SIDE, deg: int = BURST_DEG) -> np.ndarray:
+    """Weights ``c`` (``2 m + w``) of the burst statistic of a window of ``w`` samples:
+    ``sum_j c_j y[i - m + j]`` is the mean of ``y[i .. i + w - 1]`` less the mean over those
+    samples of the polynomial of degree ``deg`` fitted by least squares to the ``m`` samples on
+    either side (the background interpolated across the window). Under white noise of SD
+    ``sigma`` the statistic has SD ``sigma |c|``; a smooth signal (a polynomial of degree
+    ``deg`` over the ``2 m + w`` samples) gives zero."""
+    x = np.arange(-m, w + m) - 0.5 * (w - 1)
+    side = np.r_[np.arange(m), np.arange(m + w, 2 * m + w)]
+    pred = np.vander(x[m:m + w], deg + 1).mean(axis=0) @ np.linalg.pinv(np.vander(x[side], deg + 1))
+    c = np.zeros(2 * m + w)
+    c[m:m + w] = 1.0 / w
+    c[side] -= pred
+    return c
+
+
+def burst_candidates(yy: np.ndarray, good: np.ndarray, sig: float, fs: float,
+                     alpha: float = ALPHA):
+    """Bursts of ``BURST_WIDTHS`` samples whose mean departs from the background interpolated
+    across them (:func:`burst_weights`) by more than the Bonferroni bound ``k_b`` for every
+    window of every width (``hampel_k(n_windows, alpha)``).
+
+    A burst of ``w`` samples at ``A`` noise SDs each, none of them beyond the single-sample
+    bound, gives ``A / |c|`` scales (``|c|`` = 0.74 for four samples between six and six: a
+    4-sample burst at 5.5 SDs reaches 7.4 against ``k_b`` = 5.6 for 800 samples). The scale is
+    the largest of the noise's (``sig |c|``), the statistic's MAD over the record (noise the
+    anti-alias filter coloured) and its local level (the median of ``|T|`` over
+    ``BAND_SCALE_S`` either side, the windows that share a sample with the candidate left out,
+    over 0.6745): where the structure moves faster than the background's polynomial follows
+    (the passage's vibration) the bound rises with it. Returns ``(a, b, z, k_b)`` for each
+    window beyond the bound, the largest first and none overlapping another."""
+    n = len(yy)
+    f = np.where(good, yy, 0.0)
+    bad = (~good).astype(float)
+    rows = []
+    n_tests = 0
+    half = int(round(BAND_SCALE_S * fs))
+    if not sig > 0:
+        return []
+    for w in BURST_WIDTHS:
+        c = burst_weights(w)
+        L = len(c)
+        if n < L + 2 * half:
+            continue
+        T = np.correlate(f, c, mode="valid")                 # T[j]: window starts at j + m
+        ok = np.convolve(bad, np.ones(L), mode="valid") < 0.5
+        v = T[ok]
+        if len(v) < 50:
+            continue
+        n_tests += len(v)
+        s_rec = 1.4826 * float(np.median(np.abs(v - np.median(v))))
+        s0 = max(sig * float(np.linalg.norm(c)), s_rec)
+        aT = np.where(ok, np.abs(T), np.nan)
+        for j in np.flatnonzero(ok & (np.abs(T) > 4.0 * s0)):
+            rows.append((w, int(j), float(T[j]), s0, aT, L))
+    if not rows:
+        return []
+    kb = hampel_k(n_tests, alpha)
+    found = []
+    for w, j, Tj, s0, aT, L in rows:
+        lo, hi = max(j - half, 0), min(j + half + 1, len(aT))
+        near = np.arange(lo, hi)
+        far = aT[near[np.abs(near - j) >= L]]
+        far = far[np.isfinite(far)]
+        s_loc = float(np.quantile(far, BURST_LOCAL_Q)) / BURST_LOCAL_Z if len(far) >= 10 else 0.0
+        z = abs(Tj) / max(s0, s_loc)
+        if z > kb:
+            a = j + BURST_SIDE
+            found.append((z, a, a + w - 1))
+    found.sort(reverse=True)
+    out = []
+    for z, a, b in found:
+        if all(b < a1 - 1 or a > b1 + 1 for a1, b1, *_ in out):
+            out.append((a, b, z, kb))
+    return out
+
+
+def _burst_level(yy, good, a, b, sig, fs, alpha=ALPHA_SHAPE):
+    """Whether samples a..b hold one level on a smooth background: over the burst statistic's
+    window (``BURST_SIDE`` samples either side), the quadratic background plus a boxcar over
+    a..b fitted by least squares leaves a residual within the chi-square's ``1 - alpha`` point
+    of ``N - 4`` degrees of freedom in noise SDs (``sig``), times the ratio of the same sum
+    for the quadratic alone over the record's other windows within ``BAND_SCALE_S`` to the
+    chi-square's median where that exceeds one (noise coloured by the anti-alias filter, a
+    background the quadratic follows less well). The structure's transient (a rise and a decay
+    about its peak) holds no level and fails it; a laid burst fails it with probability
+    ``alpha``. A jump of the slope alone (an axle over the gauge) must fit worse (below).
+    The burst route's counterpart of :func:`_level_pulse`, on the burst statistic's
+    own background model."""
+    from scipy import stats
+    n, m, w = len(yy), BURST_SIDE, b - a + 1
+    lo, hi = a - m, b + m + 1
+    if lo < 0 or hi > n or not good[lo:hi].all() or not sig > 0:
+        return False
+    x = np.arange(lo, hi) - 0.5 * (a + b)
+    V = np.vander(x, BURST_DEG + 1)
+    box = ((np.arange(lo, hi) >= a) & (np.arange(lo, hi) <= b)).astype(float)
+    X = np.column_stack([V, box])
+    r = yy[lo:hi] - X @ np.linalg.lstsq(X, yy[lo:hi], rcond=None)[0]
+    ss = float(r @ r) / sig ** 2
+    N = hi - lo
+    # a strain record under a moving axle is continuous: its slope jumps where an axle
+    # crosses the gauge's section or enters or leaves the span (the influence line's tip and
+    # ends); a fault jumps the value. The quadratic with one slope jump anywhere inside the
+    # window (half-sample steps) must fit worse than the boxcar by the chi-square's
+    # ``1 - KINK_ALPHA`` point of one degree of freedom (a likelihood ratio: the burst
+    # statistic's Bonferroni bound already holds the false alarms of noise; this asks only
+    # that the data prefer a jump of the value to a jump of the slope)
+    ss_kink = np.inf
+    for xk in np.arange(x[1], x[-2] + 0.25, 0.5):
+        K = np.column_stack([V, np.maximum(x - xk, 0.0)])
+        rk = yy[lo:hi] - K @ np.linalg.lstsq(K, yy[lo:hi], rcond=None)[0]
+        ss_kink = min(ss_kink, float(rk @ rk) / sig ** 2)
+    # the quadratic alone over the other windows of N samples nearby: the calibration
+    half = int(round(BAND_SCALE_S * fs))
+    P = np.eye(N) - V @ np.linalg.pinv(V)
+    R = []
+    for i in range(max(lo - half, 0), min(lo + half, n - N) + 1):
+        if abs(i - lo) < N or not good[i:i + N].all():
+            continue
+        q = P @ yy[i:i + N]
+        R.append(float(q @ q) / sig ** 2)
+    c = 1.0
+    if len(R) >= 20:
+        c = max(1.0, float(np.median(R)) / float(stats.chi2.median(N - BURST_DEG - 1)))
+    return (ss <= c * float(stats.chi2.ppf(1.0 - alpha, N - BURST_DEG - 2))
+            and ss_kink - ss > c * float(stats.chi2.ppf(1.0 - KINK_ALPHA, 1)))
 
 
 def band_filter(fs: float, aa_hz: float):
@@ -621,12 +798,13 @@ def noise_only_range(n: int, fs: float) -> float:
 
 
 def record_faults(records: dict, sensors: list, kinds: dict, fs: dict, alpha: float = ALPHA,
-                  aa: dict = None):
+                  aa: dict = None, bursts: bool = True):
     """Record-alone checks of every run.
 
     ``records``: run id -> (t, Y) with Y (n, n_sensors) in any units, NaN where missing;
     ``sensors``: ids in column order; ``kinds``: id -> kind; ``fs``: run id -> Hz; ``aa``: run
-    id -> anti-alias corner in Hz (None or NaN: unknown, no band test).
+    id -> anti-alias corner in Hz (None or NaN: unknown, no band test); ``bursts``: test the
+    smooth channels (every kind but ``accel``) for bursts of two to five samples too.
     Returns (findings, masks, dead) with masks run id -> bool (n, n_sensors) and dead a set of
     (sensor, run) pairs ("*" for every run) to leave out.
     """
@@ -636,7 +814,8 @@ def record_faults(records: dict, sensors: list, kinds: dict, fs: dict, alpha: fl
     for rid, (t, Y) in records.items():
         M = np.zeros(Y.shape, bool)
         aa_r = float("nan") if aa is None else float(aa.get(rid, float("nan")))
-        ccs = [check_channel(t, Y[:, j], fs[rid], s, rid, alpha, aa_r)
+        ccs = [check_channel(t, Y[:, j], fs[rid], s, rid, alpha, aa_r,
+                             bursts=bursts and kinds[s] != "accel")
                for j, s in enumerate(sensors)]
         for j, s in enumerate(sensors):
             cc = ccs[j]
@@ -843,9 +1022,34 @@ def model_faults(Ys: dict, Ps: dict, sigma: np.ndarray, sensors: list, kinds: li
 
 
 # ------------------------------------------------------------------------------ acting on runs
+def at_model_step(pred: np.ndarray, a0: int, b0: int, sigma: float, fs: float) -> bool:
+    """Whether the model's prediction steps within ``STEP_REACH`` samples of samples a0..b0:
+    a first difference of at least ``STEP_MIN`` noise SDs and ``K_STEP`` times its running
+    median over ``SCALE_WINDOW_S`` (an axle entering or leaving the deck, a wheel over a
+    joint: exceptional where the prediction vibrates steadily). There the structure's own
+    transient differs from the model's in size, timing and shape (a prediction one sample
+    late leaves the step in the residual as one sample: measured on the benchmark's 200 Hz
+    accelerometers behind 80 Hz filters, 6-8 noise SDs), so a departure there is the
+    structure's, not the recording's. About 1.5 % of an accelerometer's samples in the fit
+    window lie near such a step (the 92 ft benchmark bridge), 0.02 % of a strain gauge's."""
+    n = len(pred)
+    lo, hi = max(a0 - STEP_REACH, 1), min(b0 + STEP_REACH + 1, n)
+    if hi <= lo or not sigma > 0:
+        return False
+    half = max(2, int(round(0.5 * SCALE_WINDOW_S * fs)))
+    wl, wh = max(lo - half, 1), min(hi + half, n)
+    d = np.abs(np.diff(pred[wl - 1:wh]))                 # d[k]: |pred[wl + k] - pred[wl + k - 1]|
+    d = np.where(np.isfinite(d), d, 0.0)
+    step = float(np.max(d[lo - wl:hi - wl]))
+    return step >= STEP_MIN * sigma and step >= K_STEP * float(np.median(d))
+
+
 def _explained(y, zero, pred, a0, b0, sigma):
     """Whether the model's prediction explains a spike's departure: the residual's Hampel
-    departure at the spike's samples within the Bonferroni threshold of the noise."""
+    departure at the spike's samples within the Bonferroni threshold of the noise, and (a
+    spike of two to five samples) the residual's burst statistic over them within its bound
+    (a burst of one level, each sample under the single-sample bound, is not explained by a
+    prediction that leaves it in the residual)."""
     lo, hi = max(a0 - 30, 0), min(b0 + 31, len(y))
     R = y[lo:hi] - zero - pred[lo:hi]
     ok = np.isfinite(R)
@@ -854,7 +1058,20 @@ def _explained(y, zero, pred, a0, b0, sigma):
     f = _fill(np.where(ok, R, np.nan))
     e = f - ndimage.median_filter(f, size=2 * HAMPEL_HALF + 1, mode="nearest")
     k = hampel_k(len(y))
-    return float(np.max(np.abs(e[a0 - lo:b0 - lo + 1]))) <= k * E_TAIL_SD * sigma
+    if float(np.max(np.abs(e[a0 - lo:b0 - lo + 1]))) > k * E_TAIL_SD * sigma:
+        return False
+    # nor a burst: the spike's samples (its mask less one sample either side) as a burst of
+    # the residual against the background interpolated across them (:func:`burst_weights`)
+    a, b = a0 + 1, b0 - 1
+    w = b - a + 1
+    if w in BURST_WIDTHS and a - BURST_SIDE >= lo and b + BURST_SIDE < hi:
+        c = burst_weights(w)
+        seg = R[a - BURST_SIDE - lo:b + BURST_SIDE + 1 - lo]
+        if np.isfinite(seg).all():
+            kb = hampel_k(len(y) * len(BURST_WIDTHS))
+            if abs(float(c @ seg)) > kb * sigma * float(np.linalg.norm(c)):
+                return False
+    return True
 
 
 def corrections(findings):
@@ -936,7 +1153,8 @@ def screen_model(runs, sensors, preds: dict, sigma: np.ndarray, st: QualityState
         a0, b0 = f.index
         # (before the vehicle arrives the prediction is zero: nothing is explained there; the
         # first axle's entry, at the arrival itself, is)
-        if _explained(st.original[r.id][:, j], r.zero[j], preds[r.id][:, j], a0, b0, sigma[j]):
+        if _explained(st.original[r.id][:, j], r.zero[j], preds[r.id][:, j], a0, b0, sigma[j]) \
+                or at_model_step(preds[r.id][:, j], a0, b0, sigma[j], r.fs):
             r.Y[a0:b0 + 1, j] = st.original[r.id][a0:b0 + 1, j]
             st.masked[r.id][a0:b0 + 1, j] = False
             st.findings.remove(f)
@@ -990,7 +1208,7 @@ def residual_spikes(runs, ids, kinds, preds, known=(), alpha: float = ALPHA) -> 
         win = (np.arange(len(r.t)) >= r.fit0)[:, None]
         R = np.where(win, r.Y - r.zero[None, :] - preds[r.id], np.nan)
         found, _, _ = record_faults({r.id: (r.t, R)}, ids, kd, {r.id: r.fs}, alpha,
-                                    {r.id: getattr(r, "aa_hz", float("nan"))})
+                                    {r.id: getattr(r, "aa_hz", float("nan"))}, bursts=False)
         for f in found:
             if f.kind != "spike" or (f.sensor, r.id) in have or (f.sensor, "*") in have:
                 continue
@@ -1003,6 +1221,8 @@ def residual_spikes(runs, ids, kinds, preds, known=(), alpha: float = ALPHA) -> 
             # band, departures shared) gave it to the structure, that verdict stands (a
             # prediction a fraction of a sample early leaves a pulse's edge in the residual)
             j = ids.index(f.sensor)
+            if at_model_step(preds[r.id][:, j], a0, b0, noise_sd(r.Y[:, j]), r.fs):
+                continue            # the model's transient, not the record's
             cc = check_channel(r.t, r.Y[:, j], r.fs, f.sensor, r.id, alpha,
                                getattr(r, "aa_hz", float("nan")))
             if cc.z is None:
