@@ -77,8 +77,13 @@ From the record alone (:func:`record_faults`, any recordings folder):
   Bonferroni bound for every window of every width; the burst must hold one level on that
   background and fit it better than one jump of the slope would (:func:`_burst_level`: the
   strain under a moving axle is continuous, its slope jumps where an axle crosses the gauge's
-  section or enters the span, a fault jumps the value), and where a band lies above the
-  corner, reach it as a spike does. Not on accelerometers: behind a 40 Hz filter at 100 Hz the
+  section or enters the span, a fault jumps the value). The band test is not asked of a
+  burst: a burst of a few samples at 5-8 noise SDs puts too little of itself above the corner
+  to show there (a 4-sample burst at 200 Hz has 7 % of its energy in 56-100 Hz: 2.8 SDs for
+  5.5 SDs a sample), and a strain gauge's structure is what the two background models
+  describe (measured on the independent set's 200 Hz strain records behind 40 Hz filters:
+  no false finding without it, and 95-100 % of 8-SD bursts found against 53-80 % with it).
+  Not on accelerometers: behind a 40 Hz filter at 100 Hz the
   structure's own response to an axle is a burst of two or three samples, and the burst test
   raised 45 false findings in the benchmark's 6684 fault-free records, every one an
   accelerometer's during the passage (0 on strain);
@@ -126,21 +131,17 @@ every run ``*``); reversed polarity is undone and swapped labels are exchanged b
 (``corrected``). The false-alarm rate of every detector is at most ``ALPHA`` = 1e-4 per
 fault-free record (one channel in one run) under Gaussian noise by construction;
 ``benchmarks/fault_cases.py`` measures it on the diagnosis benchmark's fault-free records
-(every set on disk, mechanism cases included). Measured record alone, with the level test
-(:func:`_level_pulse`): 0 false findings in 3004 records (26 fault-free cases of the
-benchmark, unseen, independent and committed sets, and the I-287 field folder; before it, 2:
-case_01's and case_29's 200 Hz accelerometer pulses behind 80 Hz filters, rising over two
-samples and decaying over three); with the model (record and model checks, run on the final
-rules until the session's deadline): 0 in the 1726 records of the 13 cases done (every case of
-the benchmark set, bearing restraint, lateral offset and weak gauge included; unseen_07;
-ind_01), where case_01's pulse was the one false finding before. What the level test costs (laid boxcars on case_29's 200 Hz
-records, 30 per size and width, the record checks of one channel): single samples and strain
-bursts 0-7 % fewer found from 15 noise SDs up; accelerometer bursts of 3-5 samples 7-17 %
-fewer at 15-20 SDs (a burst laid where the passage moves the record fast, the running median
-without it does not hold the background). The detection limit (same trials, at the
-Bonferroni bound ``k`` = 5.3-5.4): at 5 noise SDs no spike of any width is found; at 7.5 SD
-27-37 % of single samples, 0-17 % of 3-5-sample bursts; at 10 SD 87-93 % of single samples,
-10-67 % of bursts; from 15 SD 83-100 %.
+(every set on disk, mechanism cases included). Measured on 17 December 2026 with these rules:
+record and model checks (what a diagnosis reports), 0 false findings in the 6474 records of 48
+fault-free cases (the 32 of the benchmark set, unseen_07, the independent and committed
+independent sets) and in the I-287 field folder's 288; record checks alone, 1 in 6762 (a
+single sample of 8.3 noise SDs where case_31's soft-bearings decoy lets an axle leave the span,
+on a 200 Hz accelerometer behind an 80 Hz filter; the model's step there restores it). The
+detection limit (laid spikes, the record checks of one run; the book's method page gives the
+table): single samples on strain gauges none at 5 noise SDs, 17-42 % at 7.5 SD, 88-92 % at
+10 SD; bursts of 2-5 samples on strain gauges 22-70 % at 5 SD, 65-100 % at 6.5 SD, 93-100 % at
+8 SD; accelerometers, record alone, 18-78 % of single samples at 10 SD and 15-95 % of bursts at
+15 SD (the lowest at 100 Hz during the passage, where the record's own motion sets the scale).
 """
 from __future__ import annotations
 
@@ -435,13 +436,6 @@ def check_channel(t: np.ndarray, y: np.ndarray, fs: float, sensor: str, run: str
                 continue                   # already a spike
             if not _burst_level(yy, good, a, b, sig, fs):
                 continue
-            if band is None:
-                band = band_z(yy, fs, aa_hz, full=True) or False
-            if band:
-                zb, hp_s, h = band
-                if np.isfinite(zb[max(a - 1, 0):b + 2]).all() and not (
-                        _band_departs(hp_s, h, a, b, k, fs) and _kernel_alone(hp_s, h, a, b)):
-                    continue
             spikes.append((a, b))
             notes[(a, b)] = (f"a burst of {b - a + 1} samples, its mean {zb_:.1f} scales off the "
                              f"background interpolated across it (threshold {kb:.2f})")
