@@ -224,7 +224,9 @@ class Forward:
             sos = self._sos.get(aa)
             if sos is None:
                 sos = self._sos[aa] = ss.butter(AA_ORDER, aa, fs=1.0 / self.dt, output="sos")
-            P = ss.sosfilt(sos, P, axis=0)
+            # sosfilt along axis 0 returns a Fortran-ordered array: make it row-major once
+            # here, not at every sampling (the same numbers)
+            P = np.ascontiguousarray(ss.sosfilt(sos, P, axis=0))
         dP = np.gradient(P, self.dt, axis=0)
         res = SimResponse(r.time_s, P, dP, t_cross)
         self._keep(key, res)
