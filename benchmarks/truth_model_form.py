@@ -1,0 +1,139 @@
+"""Where the independent truth's model-form gap comes from: the engineer's grillage against the
+shell-deck truth of `generators/independent_truth.py`, mode by mode.
+
+Three measurements per bridge of the independent set (the null truth, production mesh 0.6 m):
+
+1. **Mode pairing.** The first modes of the truth and of the engineer's grillage
+   (`data/independent_truth/ind_*.toml`), paired by the modal assurance criterion of their
+   vertical deck shapes at the truth's deck nodes (the grillage read through its load-transfer
+   operator), and the frequency gap ``model / truth - 1`` of each pair. A gap table that pairs
+   modes by order is right only where the MAC of the pair is near 1.
+2. **Horizontal inertia.** The truth again with every mass acting vertically only (the shell's
+   density moved to vertical nodal masses, the line and barrier masses without their x and y
+   components). The truth's deck and girders move along the span as the composite sections
+   rotate about bottom-flange bearings (one line fixed), and across it in the torsional modes; a
+   plane grillage (vertical translation and two rotations per node) has no such inertia.
+3. **Transverse and torsional stiffness.** The grillage's frequencies as its transverse slab
+   strips (EI and GJ together, ``TransverseSlab.stiffness_factor``) and its girders' St Venant
+   J are scaled, to see whether any member property of a plane grillage reaches the truth's
+   torsional modes.
+
+Run: ``python benchmarks/truth_model_form.py [ind_045ft ind_080ft_skew ind_120ft_plate]``
+(about 3 min; OpenSeesPy). It prints its figures; nothing is written.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "generators"))
+
+import independent_truth as IT  # noqa: E402
+
+from grillage_lib.assembly import assemble  # noqa: E402
+from grillage_lib.files.bridge_file import load_bridge  # noqa: E402
+from grillage_lib.loads import point_operator  # noqa: E402
+from grillage_lib.modal import solve_modes  # noqa: E402
+
+N_MODES = 6
+DX = 0.6                 # the truth's production mesh (m)
+
+
+def mac(a, b):
+    """Modal assurance criterion of two real shapes."""
+    return float((a @ b) ** 2 / ((a @ a) * (b @ b)))
+
+
+def truth(dr, vertical_mass_only=False):
+    """The null truth's model (:func:`independent_truth.solve_truth`), optionally with every
+    mass acting vertically only."""
+    import openseespy.opensees as ops
+    if not vertical_mass_only:
+        return IT.solve_truth(dr, IT.Options(), [], DX)
+    build, section, mass = IT.build_opensees, ops.section, ops.mass
+
+    def section_without_density(*a):
+        a = list(a)
+        if a[0] == "ElasticMembranePlateSection":
+            a[-1] = 0.0
+        return section(*a)
+
+    def build_vertical(dr_, opt, dx):
+        ops.section, ops.mass = section_without_density, (lambda *a: None)
+        try:
+            b = build(dr_, opt, dx)
+        finally:
+            ops.section, ops.mass = section, mass
+        for n, m in b.mass.items():          # every node's whole mass, shell's included
+            if m > 0:
+                ops.mass(n, 0.0, 0.0, m, 0.0, 0.0, 0.0)
+        return b
+
+    IT.build_opensees = build_vertical
+    try:
+        return IT.solve_truth(dr, IT.Options(), [], DX)
+    finally:
+        IT.build_opensees = build
+
+
+def grillage_shapes_at(model, modes, xy):
+    """Vertical deck displacement of the grillage's modes at points ``xy`` (n, 2)."""
+    d, c = point_operator(model.grid, xy[:, 0], xy[:, 1])
+    full = np.array([model.expand(modes.shapes[:, k]) for k in range(modes.shapes.shape[1])]).T
+    return np.einsum("pj,pjk->pk", c, full[d])
+
+
+def on_deck(bridge, xy, margin=0.3):
+    s = xy[:, 0] - xy[:, 1] * math.tan(bridge.skew_rad)
+    return ((s > margin) & (s < bridge.span_m - margin) & (xy[:, 1] >= bridge.left_edge_m)
+            & (xy[:, 1] <= bridge.right_edge_m))
+
+
+def main(names):
+    warnings.simplefilter("ignore")
+    for name in names:
+        dr = IT.read_drawings(ROOT / "data" / "independent_truth" / f"{name}.toml")
+        eb = load_bridge(ROOT / "data" / "independent_truth" / f"{name}.toml")
+        model = assemble(eb)
+        gm = solve_modes(model, N_MODES)
+        tm = truth(dr)
+        xy = tm.built.xy_deck
+        inside = on_deck(eb, xy)
+        Wg = grillage_shapes_at(model, gm, xy[inside])
+        Wt = tm.phi_deck[inside, :N_MODES]
+        print(f"{name}: truth f = {np.round(tm.freqs_hz[:N_MODES], 3)} Hz; "
+              f"grillage f = {np.round(gm.frequencies_hz[:N_MODES], 3)} Hz")
+        for i in range(3):
+            macs = [mac(Wt[:, i], Wg[:, k]) for k in range(N_MODES)]
+            k = int(np.argmax(macs))
+            print(f"  1. truth mode {i + 1} ({tm.freqs_hz[i]:.3f} Hz) pairs with grillage mode "
+                  f"{k + 1} ({gm.frequencies_hz[k]:.3f} Hz), MAC {macs[k]:.3f}: gap "
+                  f"{100 * (gm.frequencies_hz[k] / tm.freqs_hz[i] - 1):+.1f} %")
+        tv = truth(dr, vertical_mass_only=True)
+        f0, fv = tm.freqs_hz[:3], tv.freqs_hz[:3]
+        print(f"  2. truth with vertical masses only: f1-3 = {np.round(fv, 3)} Hz, "
+              f"{np.round(100 * (fv / f0 - 1), 2)} % above the truth's; the grillage's gap to it "
+              f"{np.round(100 * (gm.frequencies_hz[:3] / fv - 1), 1)} %")
+        rows = []
+        for slab in (1.0, 2.0, 3.0):
+            for gj in (1.0, 2.0, 4.0):
+                tr = dataclasses.replace(eb.transverse,
+                                         stiffness_factor=eb.transverse.stiffness_factor * slab)
+                gs = tuple(dataclasses.replace(g, J_m4=g.J_m4 * gj) for g in eb.girders)
+                fr = solve_modes(assemble(eb.replace(transverse=tr, girders=gs)), 3).frequencies_hz
+                rows.append((slab, gj, 100 * (fr / f0 - 1)))
+        print("  3. grillage gap to the truth (f1, f2, f3, %) with the slab strips x s and the "
+              "girders' J x j:")
+        for slab, gj, g in rows:
+            print(f"       s {slab:.0f}, j {gj:.0f}: {g[0]:+6.1f} {g[1]:+6.1f} {g[2]:+6.1f}")
+        sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:] or ["ind_045ft", "ind_080ft_skew", "ind_120ft_plate"])
