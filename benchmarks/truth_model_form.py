@@ -12,7 +12,8 @@ Three measurements per bridge of the independent set (the null truth, production
    density moved to vertical nodal masses, the line and barrier masses without their x and y
    components). The truth's deck and girders move along the span as the composite sections
    rotate about bottom-flange bearings (one line fixed), and across it in the torsional modes; a
-   plane grillage (vertical translation and two rotations per node) has no such inertia.
+   plane grillage (vertical translation and two rotations per node) has no such inertia. The
+   first frequency's share is checked against a hand formula (:func:`sway_drop`).
 3. **Transverse and torsional stiffness.** The grillage's frequencies as its transverse slab
    strips (EI and GJ together, ``TransverseSlab.stiffness_factor``) and its girders' St Venant
    J are scaled, to see whether any member property of a plane grillage reaches the truth's
@@ -89,6 +90,19 @@ def grillage_shapes_at(model, modes, xy):
     return np.einsum("pj,pjk->pk", c, full[d])
 
 
+def sway_drop(bridge):
+    """First-frequency drop from the superstructure's sway along the span, by hand: with one
+    bearing line fixed at the bottom face, the neutral axis (height ``d`` above it, the girders'
+    mass-weighted ``z_na_m``) translates by ``d w'(0)``; in the sine mode ``w = w0 sin(pi x/L)``
+    the sway's kinetic energy over the bending one is ``2 (pi d / L)^2`` (the whole mass moves
+    by ``d pi w0 / L`` against a mean square ``w0^2 / 2``), so Rayleigh's quotient lowers f1 by
+    ``1 - 1 / sqrt(1 + 2 (pi d / L)^2)``. Returns (drop, d)."""
+    m = sum(g.mass_kg_m for g in bridge.girders)
+    d = sum(g.mass_kg_m * g.z_na_m for g in bridge.girders) / m
+    ratio = 2.0 * (math.pi * d / bridge.span_m) ** 2
+    return 1.0 - 1.0 / math.sqrt(1.0 + ratio), d
+
+
 def on_deck(bridge, xy, margin=0.3):
     s = xy[:, 0] - xy[:, 1] * math.tan(bridge.skew_rad)
     return ((s > margin) & (s < bridge.span_m - margin) & (xy[:, 1] >= bridge.left_edge_m)
@@ -120,6 +134,11 @@ def main(names):
         print(f"  2. truth with vertical masses only: f1-3 = {np.round(fv, 3)} Hz, "
               f"{np.round(100 * (fv / f0 - 1), 2)} % above the truth's; the grillage's gap to it "
               f"{np.round(100 * (gm.frequencies_hz[:3] / fv - 1), 1)} %")
+        drop, d_na = sway_drop(eb)
+        print(f"     hand: the superstructure sways along the span by d theta(0) about the "
+              f"fixed bottom-flange bearing (d = {d_na:.3f} m, the neutral axis above it): "
+              f"f1 lower by {100 * drop:.2f} %, against {100 * (1 - f0[0] / fv[0]):.2f} % "
+              f"measured")
         rows = []
         for slab in (1.0, 2.0, 3.0):
             for gj in (1.0, 2.0, 4.0):
