@@ -138,6 +138,41 @@ def assemble(bridge_or_grid, mass: str | None = None) -> Model:
         d = np.zeros(grid.n_dof)
         d[3 * ends + RY] = b.bearing_rot_stiffness_nm_rad
         K = (K + sp.diags(d)).tocsr()
+    if b.sway_girders:
+        M = (M + sp.diags(sway_inertia(grid, M))).tocsr()
     fixed = support_dofs(grid)
     free = np.setdiff1d(np.arange(grid.n_dof), fixed)
     return Model(grid=grid, K_full=K, M_full=M, free=free, fixed=fixed)
+
+
+def sway_inertia(grid: Grid, M_full) -> np.ndarray:
+    """The superstructure's sway along the span about bearings fixed at the girders' bottom
+    face (diagonal, kg m^2 on the end rotations ``ry`` of ``bridge.sway_girders`` at the first
+    bearing line).
+
+    A girder held along the span at its bottom face, ``d`` below its neutral axis
+    (``z_na_m``), makes the neutral axis, and with it the whole superstructure, translate along
+    the span by ``u = d theta(0)`` when the end rotates by ``theta(0)``: kinetic energy
+    ``M u'^2 / 2`` with ``M`` the total mass, a rotary inertia ``M d^2`` on that rotation. A
+    plane grillage has no axial DOF to carry it otherwise. With ``n`` girders fixed, each gets
+    ``M / n``: exact when they rotate alike, as in bending with every girder held. On a simply
+    supported span the first frequency then drops by about ``1 - 1 / sqrt(1 + 2 (pi d / L)^2)``
+    (Rayleigh's quotient on the sine mode; 0.84 % against 0.80 % on the five-girder test grid
+    of ``tests/test_opensees.py``). With one girder held among several, the grillage lets that
+    girder's end rotate less than its neighbours' (nothing in it ties the girders along the
+    span, as a real deck's in-plane stiffness does), so the drop depends on the transverse
+    stiffness: 0.34 % on that grid. On the independent-truth bridges, held at the middle
+    girder, it moves the grillage's f1 from 4.2, 3.7 and 1.5 % above the shell-deck truth's
+    to 1.2, 2.4 and 0.3 % (the truth has this inertia: ``benchmarks/truth_model_form.py``)."""
+    b = grid.bridge
+    e = np.zeros(grid.n_dof)
+    e[W::3] = 1.0
+    m_total = float(e @ (M_full @ e))
+    d = np.zeros(grid.n_dof)
+    for k in b.sway_girders:
+        z = b.girders[k].z_na_m
+        if not (np.isfinite(z) and z > 0):
+            raise ValueError(f"girder {b.girders[k].name}: the sway about its fixed bearing "
+                             f"needs z_na (the neutral axis above the bottom face), got {z}")
+        d[3 * k + RY] += m_total / len(b.sway_girders) * z ** 2    # node k: section 0
+    return d

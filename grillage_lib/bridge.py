@@ -78,6 +78,10 @@ class Bridge:
     deck_left_y_m: float | None = None        # deck edges, for wheels on overhangs
     deck_right_y_m: float | None = None
     bearing_rot_stiffness_nm_rad: float = 0.0 # rotational spring at every girder end (bending)
+    sway_girders: tuple[int, ...] = ()        # girders fixed along the span at the first
+                                              # bearing line, on bearings at their bottom face
+                                              # (the superstructure sways with their end
+                                              # rotation: assembly.sway_inertia)
     diaphragms: tuple[Diaphragm, ...] = ()
     modifiers: tuple[StiffnessModifier, ...] = ()
     source: str = ""                          # the file it came from

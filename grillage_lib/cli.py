@@ -68,7 +68,10 @@ def cmd_info(args):
         "deck_edges_in": [U.to_us(b.left_edge_m, "length_in"), U.to_us(b.right_edge_m, "length_in")],
         "supports": "w and rx fixed at both bearing lines of every girder; ry "
                     + (f"on springs of {U.to_us(b.bearing_rot_stiffness_nm_rad, 'rot_kip_in_rad'):.6g}"
-                       " kip*in/rad" if b.bearing_rot_stiffness_nm_rad else "free"),
+                       " kip*in/rad" if b.bearing_rot_stiffness_nm_rad else "free")
+                    + (f"; the superstructure sways with the end rotation of "
+                       f"{', '.join(b.girders[k].name for k in b.sway_girders)} (held along "
+                       "the span at the bottom face)" if b.sway_girders else ""),
         "damping": {"model": b.damping.model, "ratio": b.damping.ratio,
                     "modes": list(b.damping.modes)},
         "girders": rows,

@@ -75,3 +75,54 @@ def test_lumped_mass_converges_from_above_and_below(beam_doc):
     fl = solve_modes(assemble(bridge_from_dict(beam_doc), mass="lumped"), 2).frequencies_hz
     for n in (1, 2):
         assert fl[n - 1] < exact_frequency(n) < fc[n - 1]
+
+
+def rotary_end_inertia_frequency(J):
+    """First frequency (Hz) of the simply supported Euler beam with a rotary inertia ``J``
+    (kg m^2) on its end rotation at x = 0: ``w = A sin bx + B cos bx + C sinh bx + D cosh bx``,
+    ``b^4 = w^2 m / EI``, with w(0) = w(L) = w''(L) = 0 and, from the stationary Rayleigh
+    quotient, ``EI w''(0) + w^2 J w'(0) = 0``; the smallest root of the 3 x 3 determinant in
+    (A, C, D) (B = -D) by Brent's method."""
+    from scipy.optimize import brentq
+
+    def det(bl):
+        b = bl / L
+        s, c, sh, ch = np.sin(bl), np.cos(bl), np.sinh(bl), np.cosh(bl)
+        j = b**3 * J / m
+        return np.linalg.det(np.array([[s, sh, ch - c], [-s, sh, c + ch], [j, j, 2.0]]))
+
+    bl = brentq(det, 0.5 * np.pi, np.pi - 1e-12)
+    return (bl / L) ** 2 * np.sqrt(EI / m) / (2 * np.pi)
+
+
+def test_sway_about_a_fixed_bottom_flange_bearing(beam_doc):
+    # a girder held along the span at its bottom face, z_na below the neutral axis: the whole
+    # mass m L sways by z_na theta(0), a rotary inertia m L z_na^2 on the end rotation; the
+    # first frequency against the exact beam with that end inertia (consistent Hermite
+    # elements, 28 of them: 1e-6 of f1 from the mesh; tolerance 1e-4), and the drop is the
+    # sway's, not nothing (3.4 % here, Rayleigh's 1 - 1/sqrt(1 + 2 (pi z_na / L)^2) to 0.2 %)
+    z_na = 1.5
+    beam_doc["girders"][0]["z_na"] = f"{z_na} m"
+    plain = solve_modes(assemble(bridge_from_dict(beam_doc)), 1).frequencies_hz[0]
+    beam_doc["supports"] = {"fixed_along_span": ["G1"]}
+    b = bridge_from_dict(beam_doc)
+    assert b.sway_girders == (0,)
+    f1 = solve_modes(assemble(b), 1).frequencies_hz[0]
+    exact = rotary_end_inertia_frequency(m * L * z_na**2)
+    assert plain == pytest.approx(exact_frequency(1), rel=1e-4)
+    assert f1 == pytest.approx(exact, rel=1e-4)
+    assert exact < 0.97 * exact_frequency(1)
+    rayleigh = exact_frequency(1) / np.sqrt(1 + 2 * (np.pi * z_na / L) ** 2)
+    assert f1 == pytest.approx(rayleigh, rel=2e-3)
+
+
+def test_fixed_along_span_needs_a_known_girder_and_its_neutral_axis(beam_doc):
+    from grillage_lib.files.common import InputError
+
+    doc = dict(beam_doc, supports={"fixed_along_span": ["G7"]})
+    with pytest.raises(InputError, match="supports.fixed_along_span"):
+        bridge_from_dict(doc)
+    del beam_doc["girders"][0]["z_na"]
+    doc = dict(beam_doc, supports={"fixed_along_span": ["G1"]})
+    with pytest.raises(InputError, match=r"girders\[0\].z_na"):
+        bridge_from_dict(doc)

@@ -44,3 +44,16 @@ def test_synthetic_grid_matches_opensees(skew, spring, polar):
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
 def test_shipped_bridge_matches_opensees(path):
     check_against_opensees(load_bridge(path))
+
+
+def test_sway_inertia_reaches_opensees():
+    # the sway about a fixed bottom-flange bearing is a rotary mass on one end rotation: the
+    # exported model carries it, and both codes agree with it as without it; it moves the
+    # first frequency by more than the tolerance, so the agreement is not by omission
+    # (every girder held: the first frequency drops 0.84 %, Rayleigh's hand estimate 0.80 %)
+    doc = grid_doc(skew_deg=30.0)
+    doc["supports"] = {"fixed_along_span": ["G1", "G2", "G3", "G4", "G5"]}
+    with_sway = bridge_from_dict(doc)
+    ours, theirs = check_against_opensees(with_sway)
+    plain = solve_modes(assemble(with_sway.replace(sway_girders=()), mass="lumped"), 1)
+    assert plain.frequencies_hz[0] / ours[0] - 1 > 5 * TOL

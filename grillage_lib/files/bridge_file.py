@@ -30,7 +30,7 @@ _GIRDER_KEYS = {"name", "y", "E", "I", "G", "J", "mass", "polar_mass", "z_na", "
 _TRANSVERSE_KEYS = {"E", "thickness", "G", "stiffness_factor"}
 _MESH_KEYS = {"n_long", "x_nodes", "mass"}
 _DAMPING_KEYS = {"model", "ratio", "modes"}
-_SUPPORT_KEYS = {"rotational_stiffness"}
+_SUPPORT_KEYS = {"rotational_stiffness", "fixed_along_span"}
 
 
 def _req(table, key, file, where):
@@ -232,6 +232,23 @@ def _explicit(doc: dict, file) -> Bridge:
 
     modifiers = []
     tmp = Bridge(name=name, span_m=span, girders=tuple(girders), x_nodes_m=x_nodes)
+    sway = []
+    fixed = sup.get("fixed_along_span", [])
+    if not isinstance(fixed, list):
+        raise InputError(file, "supports.fixed_along_span", "a list of girder names (the "
+                         "bearings fixed along the span at the first bearing line)", fixed)
+    for gname in fixed:
+        try:
+            gk = tmp.girder_index(gname)
+        except KeyError as exc:
+            raise InputError(file, "supports.fixed_along_span", str(exc)) from None
+        if not (np.isfinite(girders[gk].z_na_m) and girders[gk].z_na_m > 0):
+            raise InputError(file, f"girders[{gk}].z_na", "the neutral axis above the bottom "
+                             "face of a girder in supports.fixed_along_span (the bearing's "
+                             "height below it)")
+        if gk in sway:
+            raise InputError(file, "supports.fixed_along_span", "each girder once", gname)
+        sway.append(gk)
     for i, m in enumerate(doc.get("modifiers", [])):
         where = f"modifiers[{i}]"
         _check_keys(m, {"girder", "x_start", "x_end", "stiffness_factor", "notes"}, file, where)
@@ -252,7 +269,8 @@ def _explicit(doc: dict, file) -> Bridge:
     return Bridge(name=name, span_m=span, girders=tuple(girders), x_nodes_m=x_nodes,
                   skew_rad=skew, transverse=transverse, damping=damping, mass_model=mass_model,
                   deck_left_y_m=left, deck_right_y_m=right, bearing_rot_stiffness_nm_rad=k_rot,
-                  diaphragms=tuple(diaphragms), modifiers=tuple(modifiers),
+                  sway_girders=tuple(sway), diaphragms=tuple(diaphragms),
+                  modifiers=tuple(modifiers),
                   source=str(file or ""))
 
 
