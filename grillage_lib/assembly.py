@@ -92,9 +92,7 @@ class Model:
     @cached_property
     def total_mass_kg(self) -> float:
         """Total translational mass (sum of the vertical-DOF mass under a unit heave)."""
-        e = np.zeros(self.grid.n_dof)
-        e[W::3] = 1.0
-        return float(e @ (self.M_full @ e))
+        return heave_mass(self.grid, self.M_full)
 
     def member_global_stiffness(self) -> np.ndarray:
         g = self.grid
@@ -165,14 +163,19 @@ def sway_inertia(grid: Grid, M_full) -> np.ndarray:
     girder, it moves the grillage's f1 from 4.2, 3.7 and 1.5 % above the shell-deck truth's
     to 1.2, 2.4 and 0.3 % (the truth has this inertia: ``benchmarks/truth_model_form.py``)."""
     b = grid.bridge
-    e = np.zeros(grid.n_dof)
-    e[W::3] = 1.0
-    m_total = float(e @ (M_full @ e))
+    m_total = heave_mass(grid, M_full)
     d = np.zeros(grid.n_dof)
     for k in b.sway_girders:
         z = b.girders[k].z_na_m
         if not (np.isfinite(z) and z > 0):
             raise ValueError(f"girder {b.girders[k].name}: the sway about its fixed bearing "
                              f"needs z_na (the neutral axis above the bottom face), got {z}")
-        d[3 * k + RY] += m_total / len(b.sway_girders) * z ** 2    # node k: section 0
+        d[3 * grid.node(0, k) + RY] += m_total / len(b.sway_girders) * z ** 2
     return d
+
+
+def heave_mass(grid: Grid, M_full) -> float:
+    """Total translational mass (kg): the vertical-DOF mass under a unit heave."""
+    e = np.zeros(grid.n_dof)
+    e[W::3] = 1.0
+    return float(e @ (M_full @ e))
