@@ -337,19 +337,39 @@ def coupled_modal(omega, zeta, dt, beta, gamma, phi, b_dof, b_cf, b_dcf, road, r
     wr = np.zeros(nw); wrd = np.zeros(nw); wrdd = np.zeros(nw); wr_new = np.zeros(nw)
     g0 = np.zeros(nw); H = np.zeros((nw, nw)); FH = np.zeros((nw, nw))
     Frn = np.zeros((nw, nw)); Fg0 = np.zeros(nw)
+    # a step with no wheel on the deck (the approach, the free vibration after the crossing)
+    # has every mode shape at the wheels zero: the bridge's modes are free and the vehicle
+    # rides the road. Its wheel-by-mode products are then all zero and are skipped (their
+    # arrays zeroed once on leaving the deck); every remaining operation is the general
+    # step's, in its order, so the histories are the same to the last bit.
+    was_on = True
     for n in range(1, n_steps + 1):
+        # (a step inside the residual flexibility's window takes the general path as well)
+        on = use_res and 0 <= n - Fr_first < Fr.shape[0]
         for i in range(nw):
-            for j in range(nm):
-                psi_n[i, j] = 0.0
-                psix_n[i, j] = 0.0
             for p in range(ne):
-                d = b_dof[n, i, p]
-                c = b_cf[n, i, p]
-                dc = b_dcf[n, i, p]
-                if c != 0.0 or dc != 0.0:
-                    for j in range(nm):
-                        psi_n[i, j] += c * phi[d, j]
-                        psix_n[i, j] += dc * phi[d, j]
+                if b_cf[n, i, p] != 0.0 or b_dcf[n, i, p] != 0.0:
+                    on = True
+        if on or was_on:
+            for i in range(nw):
+                for j in range(nm):
+                    psi_n[i, j] = 0.0
+                    psix_n[i, j] = 0.0
+                    gt[i, j] = 0.0
+                    X[i, j] = 0.0
+                for k in range(nw):
+                    GDP[i, k] = 0.0
+        if on:
+            for i in range(nw):
+                for p in range(ne):
+                    d = b_dof[n, i, p]
+                    c = b_cf[n, i, p]
+                    dc = b_dcf[n, i, p]
+                    if c != 0.0 or dc != 0.0:
+                        for j in range(nm):
+                            psi_n[i, j] += c * phi[d, j]
+                            psix_n[i, j] += dc * phi[d, j]
+        was_on = on
         for j in range(nm):
             rb[j] = a0 * q[j] + a2 * qd[j] + a3 * qdd[j] \
                 + 2.0 * zeta[j] * omega[j] * (a1 * q[j] + a4 * qd[j] + a5 * qdd[j])
@@ -369,8 +389,9 @@ def coupled_modal(omega, zeta, dt, beta, gamma, phi, b_dof, b_cf, b_dcf, road, r
                     inv_k[i] = 0.0
                     rho[i] = road[n, i]
                     e[i] = 0.0
-                    for j in range(nm):
-                        gt[i, j] = psi_n[i, j]
+                    if on:
+                        for j in range(nm):
+                            gt[i, j] = psi_n[i, j]
                 else:
                     kap[i] = tire_k[i] + a1 * tire_c[i]
                     inv_k[i] = 1.0 / kap[i]
@@ -381,8 +402,9 @@ def coupled_modal(omega, zeta, dt, beta, gamma, phi, b_dof, b_cf, b_dcf, road, r
                         s -= Bt[i, c] * hx[c]
                     e[i] = tire_c[i] * s * inv_k[i]
                     rho[i] = (tire_k[i] * road[n, i] + tire_c[i] * road_v[n, i]) * inv_k[i]
-                    for j in range(nm):
-                        gt[i, j] = psi_n[i, j] + tire_c[i] * speed * psix_n[i, j] * inv_k[i]
+                    if on:
+                        for j in range(nm):
+                            gt[i, j] = psi_n[i, j] + tire_c[i] * speed * psix_n[i, j] * inv_k[i]
                 # riding mass: known part of its acceleration, c_i = psi_i hh + road_a
                 s = 0.0
                 if m_rig[i] != 0.0:
@@ -396,7 +418,13 @@ def coupled_modal(omega, zeta, dt, beta, gamma, phi, b_dof, b_cf, b_dcf, road, r
                 for i in range(nw):
                     s -= psi_n[i, j] * m_rig[i] * cm[i]
                 Xr[j] = s
-            if any_mass:
+            if not on:
+                # Dt = diag(D), X = 0, and gt = 0: GDr = GDP = 0
+                for j in range(nm):
+                    Xr[j] /= D[j]
+                for i in range(nw):
+                    GDr[i] = 0.0
+            elif any_mass:
                 for j in range(nm):
                     for k in range(nm):
                         s = D[j] if j == k else 0.0
@@ -412,16 +440,17 @@ def coupled_modal(omega, zeta, dt, beta, gamma, phi, b_dof, b_cf, b_dcf, road, r
                     Xr[j] /= D[j]
                     for k in range(nw):
                         X[k, j] = psi_n[k, j] / D[j]
-            for i in range(nw):
-                s = 0.0
-                for j in range(nm):
-                    s += gt[i, j] * Xr[j]
-                GDr[i] = s
-                for k in range(nw):
+            if on:
+                for i in range(nw):
                     s = 0.0
                     for j in range(nm):
-                        s += gt[i, j] * X[k, j]
-                    GDP[i, k] = s
+                        s += gt[i, j] * Xr[j]
+                    GDr[i] = s
+                    for k in range(nw):
+                        s = 0.0
+                        for j in range(nm):
+                            s += gt[i, j] * X[k, j]
+                        GDP[i, k] = s
             res_now = False
             if use_res:
                 r = n - Fr_first
@@ -479,13 +508,15 @@ def coupled_modal(omega, zeta, dt, beta, gamma, phi, b_dof, b_cf, b_dcf, road, r
                                     leaf_beta, A, bvec, rvc, Kr, x_new, f_try, F)
                 for j in range(nm):
                     s = Xr[j]
-                    for i in range(nw):
-                        s -= X[i, j] * F[i]
+                    if on:
+                        for i in range(nw):
+                            s -= X[i, j] * F[i]
                     q_new[j] = s
                 for i in range(nw):
                     s = 0.0
-                    for j in range(nm):
-                        s += gt[i, j] * q_new[j]
+                    if on:
+                        for j in range(nm):
+                            s += gt[i, j] * q_new[j]
                     if res_now:
                         s -= Fg0[i]
                         for k in range(nw):
