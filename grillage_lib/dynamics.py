@@ -669,18 +669,27 @@ def wheel_path(model: Model, vehicle: Vehicle, speed_m_s: float, y_lane_m: float
     t_end = (x_far + wx.max()) / speed_m_s + free_vibration_s
     n_steps = n0 + int(math.ceil(t_end / dt_s))
     t = dt_s * (np.arange(n_steps + 1) - n0)
-    if direction == 1:
-        x_front = speed_m_s * t
-        X = x_front[:, None] - wx[None, :]
-        Y = np.broadcast_to(wy, X.shape)
-    else:
-        x_front = b.span_m + y_lane_m * math.tan(b.skew_rad) - speed_m_s * t
-        X = x_front[:, None] + wx[None, :]
-        wy = y_lane_m - vehicle.wheel_y_m
-        Y = np.broadcast_to(wy, X.shape)
+    x_front, X, Y = wheel_positions(b, vehicle, speed_m_s, y_lane_m, direction, t)
     dofs, coef, dcoef = (a.reshape(n_steps + 1, vehicle.n_wheels, -1)
                          for a in _free_operator(model, X.ravel(), Y.ravel()))
     return WheelPath(t, x_front, X, Y, dofs, coef, dcoef)
+
+
+def wheel_positions(bridge, vehicle: Vehicle, speed_m_s: float, y_lane_m: float,
+                    direction: int, t: np.ndarray):
+    """The front axle's position and every wheel's contact point (m) at times ``t`` (s), 0 when
+    the front axle meets the first bearing line it crosses (:func:`wheel_path`'s convention):
+    returns ``(x_front (n_t,), X (n_t, n_wheels), Y (n_t, n_wheels))``."""
+    t = np.asarray(t, dtype=float)
+    if direction == 1:
+        x_front = speed_m_s * t
+        X = x_front[:, None] - vehicle.wheel_x_m[None, :]
+        wy = y_lane_m + vehicle.wheel_y_m
+    else:
+        x_front = bridge.span_m + y_lane_m * math.tan(bridge.skew_rad) - speed_m_s * t
+        X = x_front[:, None] + vehicle.wheel_x_m[None, :]
+        wy = y_lane_m - vehicle.wheel_y_m
+    return x_front, X, np.broadcast_to(wy, X.shape)
 
 
 def road_at_wheels(road, vehicle: Vehicle, path: WheelPath, speed_m_s: float,

@@ -39,9 +39,9 @@ import scipy.sparse.linalg as spla
 
 from .. import kernels
 from ..assembly import assemble
-from ..dynamics import sensor_outputs, simulate
+from ..dynamics import modes_below, sensor_outputs, simulate
 from ..loads import point_operator
-from ..modal import solve_modes
+from ..modal import modal_damping_ratios, solve_modes
 
 # the engine's own mode-acceleration correction (displacement-type outputs only) is switched off:
 # this module applies it to every output, accelerations included (the second difference of
@@ -53,6 +53,7 @@ AA_ORDER = 4            # anti-alias filter order assumed for the acquisition (B
 F_CAP_HZ = 50.0         # highest frequency the model resolves at most (see Forward)
 APPROACH_SPRUNG_M = 100 * 0.0254   # vehicle start before the bridge for sprung vehicles
 APPROACH_FORCE_M = 0.05            # a moving force does nothing before it arrives
+FREE_DECAY = 1e-4       # free vibration simulated until every mode has decayed to this share
 
 
 @dataclass(frozen=True)
@@ -107,6 +108,8 @@ class ModelEntry:
     out: object
     G: np.ndarray = None      # (n_free, n_out) residual flexibility of the truncated modes
     f1_hz: float = float("nan")
+    G_static: np.ndarray = None   # (n_free, n_out) static flexibility K^-1 O^T
+    decay_s: float = None         # free vibration simulated at most (Forward.free_decay_s)
 
 
 class Forward:
@@ -168,11 +171,39 @@ class Forward:
         if modes is None:
             modes = solve_modes(model, n_modes)
         O = e.out.rows.toarray().T                  # (n_free, n_out)
-        lu = spla.splu(model.K.tocsc())
         phi = modes.shapes
-        e.G = lu.solve(O) - phi @ ((phi.T @ O) / (modes.omega ** 2)[:, None])
+        e.G = self.static_flexibility(e) - phi @ ((phi.T @ O) / (modes.omega ** 2)[:, None])
         e.f1_hz = float(modes.frequencies_hz[0])
         return e.G
+
+    @staticmethod
+    def static_flexibility(e: ModelEntry) -> np.ndarray:
+        """``K^-1 O^T`` (n_free, n_out): every output's static response to a unit load on each
+        free DOF (the outputs' influence surfaces, by reciprocity)."""
+        if e.G_static is None:
+            O = e.out.rows.toarray().T
+            e.G_static = spla.splu(e.model.K.tocsc()).solve(O)
+        return e.G_static
+
+    def quasi_static(self, bridge, bkey, vehicle, speed, lane, direction, tau) -> np.ndarray:
+        """The outputs' quasi-static histories (SI; no inertia, no filter) under the vehicle's
+        static wheel loads moving at ``speed`` (m/s) along ``lane`` (m), at times ``tau`` (s)
+        after the front axle meets the first bearing line: ``sum_w P_w a_w(t)^T K^-1 O^T``,
+        ``a_w`` the deck point operator of wheel ``w`` (zero off the deck). Accelerations read
+        zero. Shape (len(tau), n_out)."""
+        from ..dynamics import wheel_positions
+        e = self.entry(bridge, bkey)
+        G = self.static_flexibility(e)
+        _, X, Y = wheel_positions(bridge, vehicle, speed, lane, direction, tau)
+        n_t, n_w = X.shape
+        d, c = point_operator(e.model.grid, X.ravel(), np.ascontiguousarray(Y).ravel())
+        f = np.ascontiguousarray(e.model.full_to_free[d].reshape(n_t, n_w, -1))
+        P = np.ascontiguousarray(np.broadcast_to(vehicle.wheel_static_n, X.shape), dtype=float)
+        out = np.zeros((n_t, G.shape[1]))
+        kernels.wheel_static_correction(f, np.ascontiguousarray(c.reshape(n_t, n_w, -1)), P,
+                                        np.ascontiguousarray(G, dtype=float), out)
+        out[:, self.kinds == "accel"] = 0.0
+        return out
 
     def first_frequency(self, bridge, key) -> float:
         e = self.entry(bridge, key)
@@ -200,10 +231,11 @@ class Forward:
                                                                        - bridge.left_edge_m)) / rs.speed
         approach = APPROACH_SPRUNG_M if veh.is_dynamic else APPROACH_FORCE_M
         kw = {"static_correction": False} if _HAS_ENGINE_CORRECTION else {}
+        t_free = max(min(t_after_s, self.free_decay_s(e)), 0.2)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             r = simulate(e.model, veh, rs.speed, lane_offset_m=rs.lane, road=rs.road,
-                         dt_s=self.dt, approach_m=approach, free_vibration_s=max(t_after_s, 0.2),
+                         dt_s=self.dt, approach_m=approach, free_vibration_s=t_free,
                          method="modal", cutoff_hz=self.cutoff_hz, outputs=e.out,
                          direction=rs.direction, **kw)
         names = e.out.names
@@ -233,6 +265,19 @@ class Forward:
         self.n_sims += 1
         self.sim_s += time.perf_counter() - t0
         return res
+
+    def free_decay_s(self, e: ModelEntry) -> float:
+        """How long the free vibration after a crossing is simulated at most: until the
+        slowest-decaying integrated mode's envelope ``exp(-zeta omega t)`` has fallen to
+        :data:`FREE_DECAY` of its value when the last axle left (later samples hold the
+        history's last value, :func:`sample`). The modes are those the simulation keeps (the
+        model's cache: no extra eigen-solution). Unbounded without damping."""
+        if e.decay_s is None:
+            modes = modes_below(e.model, self.cutoff_hz)
+            rate = modal_damping_ratios(e.model.bridge.damping, modes.omega) * modes.omega
+            e.decay_s = (math.log(1.0 / FREE_DECAY) / float(rate.min()) if rate.size
+                         and rate.min() > 0 else math.inf)
+        return e.decay_s
 
     def _keep(self, key, res: SimResponse):
         """Keep a simulation, dropping the least recently used ones beyond the bounds."""

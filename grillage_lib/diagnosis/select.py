@@ -217,13 +217,12 @@ class Problem:
             def f(y):
                 return self._chi2_at(state, run, lane=y)
 
-            if local and np.isfinite(run.lane):
-                a, c = run.lane - 0.3, run.lane + 0.3
-            else:
-                grid = np.linspace(b.left_edge_m, b.right_edge_m, 9)
-                vals = [f(y) for y in grid]
-                i = int(np.argmin(vals))
-                a, c = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+            if not (local and np.isfinite(run.lane)):
+                # the quasi-static scan across the deck places the path (and, on the way, the
+                # arrival, so that the simulations below run over the record's remaining
+                # length rather than the whole record)
+                run.lane, run.arrival = self.scan_lane(state, run)
+            a, c = run.lane - 0.3, run.lane + 0.3
             res = minimize_scalar(f, bounds=(a, c), method="bounded", options={"xatol": 0.002})
             run.lane = float(res.x)
         if what == "speed":
@@ -272,6 +271,57 @@ class Problem:
             if score[k] > best[0]:
                 best = (float(score[k]), float(v))
         return best[1]
+
+    def scan_lane(self, state, run, step_m=0.05):
+        """Path (and arrival) of a run whose path note is blank, from the quasi-static
+        response: below half the first frequency a crossing is the static wheel loads' walk
+        over the sensors' influence surfaces (:meth:`Forward.quasi_static`), so every path of a
+        ``step_m`` grid across the deck is scored, with the best arrival (FFT
+        cross-correlation), on the low-passed record at a rate of eight times that corner.
+        The speed is the run's current one. Returns (lane, arrival) in m and s."""
+        from .locate import lowpass
+        b = state.bridge
+        rs = self.setting(state, run, lane=b.centre_y_m)
+        veh = rs.vehicle
+        f_lp = 0.5 * self.fw.first_frequency(b, state.bkey)
+        q = max(1, int(run.fs // (8.0 * f_lp)))
+        fs = run.fs / q
+        Yz = run.Y - run.zero[None, :]
+        ok = np.isfinite(Yz)
+        Yq = np.where(ok, lowpass(Yz, f_lp, run.fs), 0.0)[::q]
+        ok = ok[::q]
+        cols = self.fw.kinds != "accel"           # accelerations carry no quasi-static part
+        W = 1.0 / self.noise.sigma[cols] ** 2
+        nrec = Yq.shape[0]
+        L = (b.span_m + float(veh.wheel_x_m.max())
+             + abs(math.tan(b.skew_rad)) * (b.right_edge_m - b.left_edge_m))
+        m = min(int((L / rs.speed + 1.0) * fs), nrec - 1)
+        tau = np.arange(m) / fs
+        nfft = 1 << int(math.ceil(math.log2(nrec + m)))
+        # chi2(shift) = sum_j W_j sum_t (Y_j - p_j(t - shift))^2 over the recorded samples
+        #             = const - sum_j W_j [2 (Y_j * p_j) - (V_j * p_j^2)](shift)  (correlations)
+        FY = 2.0 * np.fft.rfft(Yq[:, cols], nfft, axis=0) * W
+        FV = np.fft.rfft(ok[:, cols].astype(float), nfft, axis=0) * W
+        scores = {}
+
+        def score(y):
+            y = round(float(y), 9)
+            if y not in scores:
+                p = lowpass(self.fw.quasi_static(b, state.bkey, veh, rs.speed, y, run.direction,
+                                                 tau)[:, cols], f_lp, fs)
+                spec = (np.sum(FY * np.conj(np.fft.rfft(p, nfft, axis=0)), axis=1)
+                        - np.sum(FV * np.conj(np.fft.rfft(p * p, nfft, axis=0)), axis=1))
+                sc = np.fft.irfft(spec, nfft)[:nrec - m]
+                k = int(np.argmax(sc))
+                scores[y] = (float(sc[k]), float(run.t[k * q]))
+            return scores[y]
+
+        # a coarse pass across the deck (five steps), then the step around its best
+        coarse = np.arange(b.left_edge_m, b.right_edge_m + 2.5 * step_m, 5 * step_m)
+        y0 = max(coarse, key=lambda y: score(y)[0])
+        fine = y0 + step_m * np.arange(-5, 6)
+        y1 = max(fine, key=lambda y: score(y)[0])
+        return round(float(y1), 9), score(y1)[1]
 
     def _chi2_at(self, state, run, **kw):
         return self._arrival_chi2(state, run, coarse=True, **kw)[0]
