@@ -18,9 +18,14 @@ Three measurements per bridge of the independent set (the null truth, production
    strips (EI and GJ together, ``TransverseSlab.stiffness_factor``) and its girders' St Venant
    J are scaled, to see whether any member property of a plane grillage reaches the truth's
    torsional modes.
+4. **The deck's membrane coupling.** The truth (vertical masses only) again with the girders
+   moved up to the deck's mid-surface with the engineer's composite inertia
+   (:func:`concentric`): a continuous shell plate on concentric beams, which a plane grillage
+   idealises. If the torsional modes' gap closes there, it is the eccentric girders' coupling
+   through the deck's membrane (a downstand effect) that the plane grillage leaves out.
 
 Run: ``python benchmarks/truth_model_form.py [ind_045ft ind_080ft_skew ind_120ft_plate]``
-(about 3 min; OpenSeesPy). It prints its figures; nothing is written.
+(about 5 min; OpenSeesPy). It prints its figures; nothing is written.
 """
 from __future__ import annotations
 
@@ -81,6 +86,40 @@ def truth(dr, vertical_mass_only=False):
         return IT.solve_truth(dr, IT.Options(), [], DX)
     finally:
         IT.build_opensees = build
+
+
+def concentric(dr, eb):
+    """The truth's drawings with every girder moved up to the deck's mid-surface and given the
+    engineer's composite flexural inertia less the slab strip the shell already carries
+    (``I - (E_c / E_s) b t^3 / 12``, ``b`` the tributary width), its own St Venant J: the deck
+    plate and the beams then bend about one level, so the shell's membrane no longer couples
+    the girders' bending (as in a plane grillage), while the deck stays a continuous plate and
+    the bearings stay at the bottom flange."""
+    ys = np.asarray(dr.ys, float)
+    trib = np.empty(len(ys))
+    for k in range(len(ys)):
+        left = dr.oh_left if k == 0 else 0.5 * (ys[k] - ys[k - 1])
+        right = dr.oh_right if k == len(ys) - 1 else 0.5 * (ys[k + 1] - ys[k])
+        trib[k] = left + right
+    steel = tuple(dataclasses.replace(s, I=g.I_m4 - dr.E_c / dr.E_s * b * dr.t ** 3 / 12)
+                  for s, g, b in zip(dr.steel, eb.girders, trib))
+    return dataclasses.replace(dr, steel=steel)
+
+
+def truth_concentric(dr, eb, vertical_mass_only=False):
+    """The truth with concentric girders (:func:`concentric`)."""
+    make = IT.make_mesh
+
+    def level(dr_, dx):
+        m = make(dr_, dx)
+        m.z_g = tuple(0.0 for _ in m.z_g)
+        return m
+
+    IT.make_mesh = level
+    try:
+        return truth(concentric(dr, eb), vertical_mass_only)
+    finally:
+        IT.make_mesh = make
 
 
 def grillage_shapes_at(model, modes, xy):
@@ -151,6 +190,12 @@ def main(names):
               "girders' J x j:")
         for slab, gj, g in rows:
             print(f"       s {slab:.0f}, j {gj:.0f}: {g[0]:+6.1f} {g[1]:+6.1f} {g[2]:+6.1f}")
+        tc = truth_concentric(dr, eb, vertical_mass_only=True)
+        fc = tc.freqs_hz[:3]
+        print(f"  4. the truth (vertical masses only) with the girders concentric with the deck "
+              f"(no membrane coupling of their bending): f1-3 = {np.round(fc, 3)} Hz, "
+              f"{np.round(100 * (fc / fv - 1), 1)} % from the eccentric truth's; the grillage's "
+              f"gap to it {np.round(100 * (gm.frequencies_hz[:3] / fc - 1), 1)} %")
         sys.stdout.flush()
 
 

@@ -201,8 +201,9 @@ class Problem:
 
     def search_blank(self, state, run, what, local=False):
         """Bounded 1-D search of a blank speed or path (arrival re-fitted at each trial):
-        a grid over the plausible range, then Brent's bounded method in the best bracket;
-        ``local``: Brent only, within 10 % of the current speed or 0.3 m of the path."""
+        the quasi-static scan over the plausible range (:meth:`scan_speed`,
+        :meth:`scan_lane`), then Brent's bounded method around its best (3 % of the speed,
+        0.3 m of the path); ``local``: Brent only, around the current speed or path."""
         b = state.bridge
         if what == "speed":
             def f(u):
