@@ -190,3 +190,37 @@ def test_tractor_semitrailer_run_converges_every_step():
     assert r.wheel_force_n[0].sum() == pytest.approx(72 * 4448.2216152605, rel=1e-3)
     # on the approach, before the bridge, the road alone moves the wheels: forces stay positive
     assert r.wheel_force_n.min() > 0
+
+
+@pytest.mark.parametrize("vehicle_file", ["hs20.toml", "hs20_sprung.toml"])
+def test_free_vibration_after_the_crossing_is_each_modes_damped_oscillation(vehicle_file):
+    """Once the last axle has left the deck, every mode is a free damped oscillator: from its
+    state at that step, q(t) = exp(-z w t) (q0 cos wd t + (v0 + z w q0) / wd sin wd t). The
+    kernel's steps with no wheel on the deck skip the wheel terms, so this checks them against
+    the closed form. Newmark's average acceleration keeps the amplitude and lengthens the
+    period by (w dt)^2 / 12 (8e-5 for 5 Hz at 1 ms): over 3 s of a 69 ft bridge's first two
+    modes the phase drifts by under 2e-2 rad, so 2 % of the amplitude bounds the difference."""
+    from pathlib import Path
+
+    from grillage_lib.files.bridge_file import load_bridge
+    from grillage_lib.files.vehicle_file import load_vehicle
+    root = Path(__file__).resolve().parents[1]
+    b = load_bridge(root / "data" / "bridges" / "span_069ft.toml")
+    v = load_vehicle(root / "data" / "vehicles" / vehicle_file)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = simulate(assemble(b), v, 20.0, dt_s=1e-3, free_vibration_s=3.0, method="modal",
+                     cutoff_hz=40.0)
+    off = np.nonzero(r.front_axle_x_m - v.wheel_x_m.max() > b.span_m + 1e-9)[0][0]
+    t = r.time_s[off:] - r.time_s[off]
+    from grillage_lib.modal import modal_damping_ratios
+    w = 2 * np.pi * r.frequencies_hz[:2]
+    z = modal_damping_ratios(b.damping, 2 * np.pi * r.frequencies_hz)[:2]
+    for j in range(2):
+        q0, v0 = r.modal_state[off, j, 0], r.modal_state[off, j, 1]
+        wd = w[j] * np.sqrt(1 - z[j] ** 2)
+        q = np.exp(-z[j] * w[j] * t) * (q0 * np.cos(wd * t)
+                                         + (v0 + z[j] * w[j] * q0) / wd * np.sin(wd * t))
+        amp = np.abs(r.modal_state[off:, j, 0]).max()
+        assert amp > 0
+        assert np.abs(r.modal_state[off:, j, 0] - q).max() <= 2e-2 * amp, (j, np.abs(r.modal_state[off:, j, 0] - q).max() / amp)
