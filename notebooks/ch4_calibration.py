@@ -433,6 +433,17 @@ else:
 # and a 120 ft plate-girder bridge made by `generators/independent_truth.py` with a shell deck
 # on beam girders (another model form than the grillage, as a real bridge is). Nothing is
 # concealed in them but that model form, so the right answer is `no_missing_physics`.
+#
+# All three come out wrong today, and `python benchmarks/truth_model_form.py`
+# (`results/benchmarks/truth_model_form.txt`) measures why the engineer's plane grillage sits
+# further from these truths than the diagnosis's model-form budget allows:
+#
+# - The eccentric girders' bending is coupled through the deck's membrane. With the girders
+#   moved up to the deck's level, the truths lose 8.6-14.2 % of their torsional f2 and
+#   14.1-26.1 % of f3 on the 80 ft and 120 ft bridges, and the plane grillage then matches them
+#   to 0.2-5.7 %. A plane grillage has no such coupling; a downstand grillage has.
+# - On the 45 ft bridge the superstructure's sway about its fixed bottom-flange bearing lowers
+#   f1 by 2.4 %, which the diagnosis takes for added mass.
 
 # %%
 def load_module(name, path):
