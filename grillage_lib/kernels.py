@@ -350,16 +350,12 @@ def coupled_modal(omega, zeta, dt, beta, gamma, phi, b_dof, b_cf, b_dcf, road, r
             for p in range(ne):
                 if b_cf[n, i, p] != 0.0 or b_dcf[n, i, p] != 0.0:
                     on = True
-        if on or was_on:
+        if on:
+            # (gt, X and GDP are assigned whole below on a step with a wheel on the deck)
             for i in range(nw):
                 for j in range(nm):
                     psi_n[i, j] = 0.0
                     psix_n[i, j] = 0.0
-                    gt[i, j] = 0.0
-                    X[i, j] = 0.0
-                for k in range(nw):
-                    GDP[i, k] = 0.0
-        if on:
             for i in range(nw):
                 for p in range(ne):
                     d = b_dof[n, i, p]
@@ -369,6 +365,16 @@ def coupled_modal(omega, zeta, dt, beta, gamma, phi, b_dof, b_cf, b_dcf, road, r
                         for j in range(nm):
                             psi_n[i, j] += c * phi[d, j]
                             psix_n[i, j] += dc * phi[d, j]
+        elif was_on:
+            # leaving the deck: the wheel-by-mode arrays are zero from here on
+            for i in range(nw):
+                for j in range(nm):
+                    psi_n[i, j] = 0.0
+                    psix_n[i, j] = 0.0
+                    gt[i, j] = 0.0
+                    X[i, j] = 0.0
+                for k in range(nw):
+                    GDP[i, k] = 0.0
         was_on = on
         for j in range(nm):
             rb[j] = a0 * q[j] + a2 * qd[j] + a3 * qdd[j] \

@@ -195,13 +195,10 @@ class Forward:
         e = self.entry(bridge, bkey)
         G = self.static_flexibility(e)
         _, X, Y = wheel_positions(bridge, vehicle, speed, lane, direction, tau)
-        n_t, n_w = X.shape
-        d, c = point_operator(e.model.grid, X.ravel(), np.ascontiguousarray(Y).ravel())
-        f = np.ascontiguousarray(e.model.full_to_free[d].reshape(n_t, n_w, -1))
+        f, c = _free_point_operators(e.model, X, Y)      # not kept: each path of a scan is new
         P = np.ascontiguousarray(np.broadcast_to(vehicle.wheel_static_n, X.shape), dtype=float)
-        out = np.zeros((n_t, G.shape[1]))
-        kernels.wheel_static_correction(f, np.ascontiguousarray(c.reshape(n_t, n_w, -1)), P,
-                                        np.ascontiguousarray(G, dtype=float), out)
+        out = np.zeros((X.shape[0], G.shape[1]))
+        kernels.wheel_static_correction(f, c, P, np.ascontiguousarray(G, dtype=float), out)
         out[:, self.kinds == "accel"] = 0.0
         return out
 
@@ -316,10 +313,7 @@ class Forward:
         if hit is not None:
             self._ops.move_to_end(key)
             return hit
-        n_t, n_w = X.shape
-        d, c = point_operator(g, X.ravel(), np.ascontiguousarray(Y).ravel())
-        f = model.full_to_free[d].reshape(n_t, n_w, -1)
-        out = (np.ascontiguousarray(f), np.ascontiguousarray(c.reshape(n_t, n_w, -1)))
+        out = _free_point_operators(model, X, Y)
         self._ops[key] = out
         while len(self._ops) > self.OPS_CACHE:
             self._ops.popitem(last=False)
@@ -336,6 +330,15 @@ class Forward:
         kernels.wheel_static_correction(f, c, np.ascontiguousarray(P, dtype=float),
                                         np.ascontiguousarray(G, dtype=float), out)
         return out
+
+
+def _free_point_operators(model, X, Y):
+    """The deck point operators of wheels at ``X``, ``Y`` (step, wheel) on free DOF numbers
+    (-1: fixed) and their coefficients, each (step, wheel, entry), row-major."""
+    n_t, n_w = X.shape
+    d, c = point_operator(model.grid, X.ravel(), np.ascontiguousarray(Y).ravel())
+    return (np.ascontiguousarray(model.full_to_free[d].reshape(n_t, n_w, -1)),
+            np.ascontiguousarray(c.reshape(n_t, n_w, -1)))
 
 
 def sample(resp: SimResponse, t_rel: np.ndarray):
