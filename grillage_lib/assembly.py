@@ -14,8 +14,11 @@ import numpy as np
 import scipy.sparse as sp
 
 from .bridge import Bridge
-from .elements import RX, RY, W, local_mass, local_stiffness, to_global
-from .grid import Grid, build_grid
+from .elements import (RX, RY, W, eccentric_beam_stiffness, eccentric_mass, local_mass,
+                       local_stiffness, membrane_stiffness, to_global)
+from .grid import GIRDER, Grid, build_grid
+
+PENALTY = 1.0e6   # along-span bearing restraint of the downstand form, x the stiffest EA / L
 
 
 def element_dofs(grid: Grid) -> np.ndarray:
@@ -100,10 +103,85 @@ class Model:
 
 
 def support_dofs(grid: Grid) -> np.ndarray:
-    """Fixed DOFs: w and rx at both bearing lines of every girder line."""
+    """Fixed DOFs: w and rx at both bearing lines of every girder line; in the downstand form
+    also the deck's ``v`` there (bearings guided across)."""
     ng, ns = grid.n_girders, grid.n_sections
     ends = np.concatenate([np.arange(ng), (ns - 1) * ng + np.arange(ng)])
-    return np.sort(np.concatenate([3 * ends + W, 3 * ends + RX]))
+    fixed = [3 * ends + W, 3 * ends + RX]
+    if grid.downstand:          # a single line has no in-plane system across: v held
+        held = ends if ng > 1 else np.arange(grid.n_nodes)
+        fixed.append(grid.u_dof(held) + 1)
+    return np.sort(np.concatenate(fixed))
+
+
+def _eccentric_map(grid: Grid):
+    """Girder members of the downstand form: their global DOFs on local ``[u1, v1, w1, t1,
+    phi1, u2, ...]`` and the signs (``phi = dw/dx = -ry`` along global x)."""
+    mem = np.flatnonzero(grid.mem_kind == GIRDER)
+    n = grid.mem_nodes[mem]
+    cols = []
+    for e in (0, 1):
+        u = grid.u_dof(n[:, e])
+        cols += [u, u + 1, 3 * n[:, e] + W, 3 * n[:, e] + RX, 3 * n[:, e] + RY]
+    sign = np.array([1, 1, 1, 1, -1] * 2, float)
+    return mem, np.column_stack(cols), sign
+
+
+def _add_blocks(shape, dofs, blocks):
+    rows = np.repeat(dofs, dofs.shape[1], axis=1).ravel()
+    cols = np.tile(dofs, (1, dofs.shape[1])).ravel()
+    return sp.csr_matrix((blocks.reshape(-1), (rows, cols)), shape=shape)
+
+
+def downstand_matrices(grid: Grid, lumped: bool):
+    """The downstand form's additions to K and M (all DOFs): the girders' axial and eccentric
+    bending stiffness with their in-plane inertia, and the deck's membrane panels."""
+    n = grid.n_dof
+    mem, dofs, sign = _eccentric_map(grid)
+    k6 = eccentric_beam_stiffness(grid.mem_L[mem], grid.mem_EA[mem], grid.mem_ES[mem],
+                                  grid.mem_EI[mem])
+    sel = [0, 2, 4, 5, 7, 9]            # [u, w, phi] of both ends within the 10 local DOFs
+    s6 = sign[sel]
+    K = _add_blocks((n, n), dofs[:, sel], k6 * s6[:, None] * s6[None, :])
+    me = np.array([eccentric_mass(grid.mem_L[j], grid.mem_m[j], grid.mem_me[j],
+                                  grid.mem_me2[j], lumped=lumped) for j in mem])
+    M = _add_blocks((n, n), dofs, me * sign[:, None] * sign[None, :])
+    if len(grid.panel_nodes):
+        pn = grid.panel_nodes
+        kp = np.array([membrane_stiffness(grid.node_xy[p], 1.0, grid.panel_nu, 1.0) * et
+                       for p, et in zip(pn, grid.panel_Et)])
+        u = grid.u_dof(pn)
+        pd = np.stack([u, u + 1], axis=-1).reshape(len(pn), 8)
+        K = K + _add_blocks((n, n), pd, kp)
+    return K.tocsr(), M.tocsr()
+
+
+def bearing_restraint(grid: Grid) -> sp.csr_matrix:
+    """The downstand form's along-span bearings, as stiff springs (``PENALTY``): each girder
+    of ``bridge.sway_girders`` is held at its bottom face at the first bearing line, ``u - d ry
+    = 0`` with ``d`` the bottom face's depth below the deck; with none given, the middle
+    girder is held at the cross-section's neutral axis (``d = sum ES / sum EA``, the
+    membrane's ``E t`` over the width between the outer girders included: the plane form's
+    idealisation, in which the superstructure does not sway along the span). All other
+    bearings slide."""
+    b = grid.bridge
+    ks = PENALTY * float(np.max(grid.mem_EA / grid.mem_L))
+    rows, cols, vals = [], [], []
+    held = b.sway_girders or (b.n_girders // 2,)
+    first = [grid.girder_member(k, 0) for k in range(b.n_girders)]
+    EA_deck = (b.membrane.E_pa * b.membrane.thickness_m * float(np.ptp(grid.y_m))
+               if b.n_girders > 1 else 0.0)
+    d_na = grid.mem_ES[first].sum() / (grid.mem_EA[first].sum() + EA_deck)
+    for k in held:
+        g = b.girders[k]
+        d = g.steel_offset_m + g.steel_zc_m if b.sway_girders else d_na
+        node = grid.node(0, k)
+        pair = [int(grid.u_dof(node)), 3 * node + RY]
+        blk = ks * np.array([[1.0, -d], [-d, d * d]])
+        for a in range(2):
+            for c in range(2):
+                rows.append(pair[a]); cols.append(pair[c]); vals.append(blk[a, c])
+    return sp.csr_matrix((vals, (rows, cols)), shape=(grid.n_dof, grid.n_dof))
 
 
 def assemble(bridge_or_grid, mass: str | None = None) -> Model:
@@ -125,18 +203,25 @@ def assemble(bridge_or_grid, mass: str | None = None) -> Model:
     grid = bridge_or_grid if isinstance(bridge_or_grid, Grid) else build_grid(bridge_or_grid)
     b = grid.bridge
     lumped = (mass or b.mass_model) == "lumped"
-    ke = to_global(local_stiffness(grid.mem_L, grid.mem_EI, grid.mem_GJ), grid.mem_alpha)
+    EI = grid.mem_EI
+    if grid.downstand:          # the girders' bending is in downstand_matrices
+        EI = np.where(grid.mem_kind == GIRDER, 0.0, EI)
+    ke = to_global(local_stiffness(grid.mem_L, EI, grid.mem_GJ), grid.mem_alpha)
     me = to_global(local_mass(grid.mem_L, grid.mem_m, grid.mem_I0, lumped=lumped),
                    grid.mem_alpha)
     K = _assemble(grid, ke)
     M = _assemble(grid, me)
+    if grid.downstand:
+        dK, dM = downstand_matrices(grid, lumped)
+        K = (K + dK + bearing_restraint(grid)).tocsr()
+        M = (M + dM).tocsr()
     if b.bearing_rot_stiffness_nm_rad > 0:
         ng, ns = grid.n_girders, grid.n_sections
         ends = np.concatenate([np.arange(ng), (ns - 1) * ng + np.arange(ng)])
         d = np.zeros(grid.n_dof)
         d[3 * ends + RY] = b.bearing_rot_stiffness_nm_rad
         K = (K + sp.diags(d)).tocsr()
-    if b.sway_girders:
+    if b.sway_girders and not grid.downstand:   # the downstand form has the sway itself
         M = (M + sp.diags(sway_inertia(grid, M))).tocsr()
     fixed = support_dofs(grid)
     free = np.setdiff1d(np.arange(grid.n_dof), fixed)
@@ -177,5 +262,5 @@ def sway_inertia(grid: Grid, M_full) -> np.ndarray:
 def heave_mass(grid: Grid, M_full) -> float:
     """Total translational mass (kg): the vertical-DOF mass under a unit heave."""
     e = np.zeros(grid.n_dof)
-    e[W::3] = 1.0
+    e[W:3 * grid.n_nodes:3] = 1.0
     return float(e @ (M_full @ e))

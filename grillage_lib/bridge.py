@@ -27,6 +27,16 @@ class GirderLine:
     polar_mass_kg_m: float = 0.0   # torsional mass moment of inertia per length (kg m^2/m)
     z_na_m: float = float("nan")   # neutral axis above the bottom face (strain output)
     depth_m: float = float("nan")  # girder depth (information only)
+    # the downstand form (Bridge.form == "downstand"): the steel on its own, below the deck
+    steel_A_m2: float = float("nan")       # steel section area
+    steel_I_m4: float = float("nan")       # steel's second moment about its own centroid
+    steel_offset_m: float = float("nan")   # deck mid-surface to the steel centroid (down)
+    steel_zc_m: float = float("nan")       # steel centroid above the bottom face
+    steel_mass_kg_m: float = 0.0           # the part of mass_kg_m at the steel centroid
+    strip_A_m2: float = 0.0                # deck outside the membrane panels (the overhang),
+                                           # at deck level, transformed to E_pa
+    strip_I_m4: float = 0.0                # own bending of the deck strip (and of barriers
+                                           # acting non-compositely), transformed to E_pa
 
 
 @dataclass(frozen=True)
@@ -37,6 +47,16 @@ class TransverseSlab:
     thickness_m: float
     G_pa: float
     stiffness_factor: float = 1.0   # multiplies EI and GJ (diaphragms, cross-frames)
+
+
+@dataclass(frozen=True)
+class Membrane:
+    """The deck's in-plane (membrane) stiffness in the downstand form: plane-stress panels
+    between neighbouring girder lines at the deck's mid-surface."""
+
+    E_pa: float
+    poisson: float
+    thickness_m: float
 
 
 @dataclass(frozen=True)
@@ -85,6 +105,8 @@ class Bridge:
     diaphragms: tuple[Diaphragm, ...] = ()
     modifiers: tuple[StiffnessModifier, ...] = ()
     source: str = ""                          # the file it came from
+    form: str = "plane"                       # plane | downstand (grid.build_grid)
+    membrane: Membrane | None = None          # the deck's membrane (downstand form)
 
     @property
     def n_girders(self) -> int:

@@ -102,7 +102,7 @@ def cmd_modes(args):
     x, y = midspan_points(model)
     full = model.expand(modes.shapes)
     shapes = deflection(model, full, x, y)             # (n_girders, n_modes)
-    scale = np.max(np.abs(full[0::3]), axis=0)         # largest nodal deflection of each mode
+    scale = np.max(np.abs(full[0:3 * model.grid.n_nodes:3]), axis=0)   # largest nodal deflection
     shapes = shapes / np.where(scale > 0, scale, 1.0)
     out = {"frequencies_hz": modes.frequencies_hz.tolist(),
            "periods_s": (1 / modes.frequencies_hz).tolist(),
@@ -153,7 +153,7 @@ def cmd_static(args):
     u = static_wheels(model, xw, yw, v.wheel_static_n)
     xm, ym = midspan_points(model)
     w_mid = deflection(model, u, xm, ym)
-    w_nodes = u[0::3]
+    w_nodes = u[0:3 * model.grid.n_nodes:3]
     strain = []
     for k, g in enumerate(b.girders):
         strain.append(float(GirderGauge(model, k, b.span_m / 2).strain(u, 0.0) * 1e6)

@@ -165,9 +165,9 @@ def sensor_outputs(model: Model, sensors) -> Output:
         elif kind == "strain":
             gauge = GirderGauge(model, girder, x)
             z_na = model.bridge.girders[girder].z_na_m
-            if not np.isfinite(z_na):
+            if not (np.isfinite(z_na) or model.grid.downstand):
                 raise ValueError(f"sensor {name}: girder line {girder + 1} has no z_na for strain")
-            r = gauge.vector[model.free] * (z_na - z) / gauge.EI
+            r = gauge.strain_vector(z)[model.free]
             kinds.append("strain")
         else:
             raise ValueError(f"sensor {name}: kind {kind!r} is not disp, accel, tilt or strain")
@@ -201,7 +201,7 @@ def default_outputs(model: Model) -> Output:
     for k, gl in enumerate(model.bridge.girders):
         if np.isfinite(gl.z_na_m):
             gauge = GirderGauge(model, k, model.bridge.span_m / 2)
-            r = gauge.vector[model.free] * gl.z_na_m / gauge.EI
+            r = gauge.strain_vector(0.0)[model.free]
             names.append(f"strain_mid_g{k + 1}"); kinds.append("strain"); rows.append(r)
     return Output(names, kinds, sp.csr_matrix(np.array(rows)))
 

@@ -10,6 +10,18 @@ the span measured on girder line 1's bearing-line origin.
 
 Node numbering follows the thesis's table after Figure 4.17: cross-section major,
 ``node = i * n_girders + k`` (0-based).
+
+**The downstand form** (``bridge.form == "downstand"``; Hambly 1991, ch. 5): the nodes lie on
+the deck's mid-surface and carry, after the plane grillage's ``3 n_nodes`` DOFs, the deck's
+in-plane displacements ``u`` (along x) and ``v`` (along y), at ``3 n_nodes + 2 node`` and ``+ 1``.
+Each girder member is the steel section ``steel_offset`` below the deck on rigid offsets, with
+the deck strip outside the panels (the overhang) and the strip's own bending at deck level
+(:func:`grillage_lib.elements.eccentric_beam_stiffness`); the deck between neighbouring girder
+lines is a plane-stress panel per mesh cell (:func:`grillage_lib.elements.membrane_stiffness`).
+Composite action then comes from the geometry: the girders' bending strains the deck in its
+plane, and unequal bending of neighbouring girders shears the panel between them, which a
+plane grillage of transformed sections cannot represent. The transverse members are the
+plane form's.
 """
 from __future__ import annotations
 
@@ -38,6 +50,15 @@ class Grid:
     mem_GJ: np.ndarray
     mem_m: np.ndarray        # mass per length (kg/m)
     mem_I0: np.ndarray       # torsional mass per length (kg m^2/m)
+    # the downstand form (zeros / empty in the plane form)
+    downstand: bool = False
+    mem_EA: np.ndarray | None = None    # axial rigidity at deck level (N)
+    mem_ES: np.ndarray | None = None    # first moment sum EA_j e_j about the deck (N m)
+    mem_me: np.ndarray | None = None    # sum m_j e_j (kg), parts below the deck
+    mem_me2: np.ndarray | None = None   # sum m_j e_j^2 (kg m)
+    panel_nodes: np.ndarray | None = None   # (n_panels, 4) counter-clockwise
+    panel_Et: np.ndarray | None = None      # E t of each panel (N/m)
+    panel_nu: float = 0.2
 
     @property
     def n_sections(self) -> int:
@@ -53,7 +74,11 @@ class Grid:
 
     @property
     def n_dof(self) -> int:
-        return 3 * self.n_nodes
+        return (5 if self.downstand else 3) * self.n_nodes
+
+    def u_dof(self, node):
+        """The in-plane DOF along x of ``node`` (downstand form); ``+ 1`` is along y."""
+        return 3 * self.n_nodes + 2 * np.asarray(node)
 
     def node(self, i: int, k: int) -> int:
         """Node id of cross-section i on girder line k (both 0-based)."""
@@ -73,7 +98,11 @@ def build_grid(bridge: Bridge) -> Grid:
     ii, kk = np.meshgrid(np.arange(ns), np.arange(ng), indexing="ij")
     node_xy = np.column_stack([(s[ii] + y[kk] * tan).ravel(), y[kk].ravel()])
 
+    down = bridge.form == "downstand"
+    if down:
+        check_downstand(bridge)
     nodes, kind, line, sec, L, alpha, EI, GJ, m, I0 = ([] for _ in range(10))
+    EA, ES, me, me2 = ([] for _ in range(4))
     ds = np.diff(s)
     for k, g in enumerate(bridge.girders):
         for i in range(ns - 1):
@@ -85,8 +114,16 @@ def build_grid(bridge: Bridge) -> Grid:
             for mod in bridge.modifiers:
                 if mod.girder == k and mod.x_start_m <= mid <= mod.x_end_m:
                     factor *= mod.factor
-            EI.append(g.E_pa * g.I_m4 * factor); GJ.append(g.G_pa * g.J_m4)
+            GJ.append(g.G_pa * g.J_m4)
             m.append(g.mass_kg_m); I0.append(g.polar_mass_kg_m)
+            if down:        # a modifier scales the steel section (area and inertia alike)
+                e, E, f = g.steel_offset_m, g.E_pa, factor
+                EA.append(E * (f * g.steel_A_m2 + g.strip_A_m2))
+                ES.append(E * f * g.steel_A_m2 * e)
+                EI.append(E * (f * (g.steel_I_m4 + g.steel_A_m2 * e**2) + g.strip_I_m4))
+                me.append(g.steel_mass_kg_m * e); me2.append(g.steel_mass_kg_m * e**2)
+            else:
+                EI.append(g.E_pa * g.I_m4 * factor)
 
     if ng > 1:
         t = bridge.transverse
@@ -112,10 +149,34 @@ def build_grid(bridge: Bridge) -> Grid:
                 EI.append(t.stiffness_factor * t.E_pa * b * d**3 / 12 + extra_EI[i])
                 GJ.append(t.stiffness_factor * t.G_pa * b * d**3 / 6 + extra_GJ[i])
                 m.append(0.0); I0.append(0.0)
+                if down:
+                    EA.append(0.0); ES.append(0.0); me.append(0.0); me2.append(0.0)
 
     arr = lambda v, dt=float: np.asarray(v, dtype=dt)  # noqa: E731
+    extra = {}
+    if down:
+        mb = bridge.membrane
+        panels = [(i * ng + k, (i + 1) * ng + k, (i + 1) * ng + k + 1, i * ng + k + 1)
+                  for i in range(ns - 1) for k in range(ng - 1)]
+        extra = dict(downstand=True, mem_EA=arr(EA), mem_ES=arr(ES), mem_me=arr(me),
+                     mem_me2=arr(me2), panel_nodes=arr(panels, np.int64).reshape(-1, 4),
+                     panel_Et=np.full(len(panels), mb.E_pa * mb.thickness_m),
+                     panel_nu=mb.poisson)
     return Grid(bridge=bridge, s_m=s, y_m=y, node_xy=node_xy,
                 mem_nodes=arr(nodes, np.int64).reshape(-1, 2), mem_kind=arr(kind, np.int64),
                 mem_line=arr(line, np.int64), mem_section=arr(sec, np.int64), mem_L=arr(L),
                 mem_alpha=arr(alpha), mem_EI=arr(EI), mem_GJ=arr(GJ), mem_m=arr(m),
-                mem_I0=arr(I0))
+                mem_I0=arr(I0), **extra)
+
+
+def check_downstand(bridge: Bridge) -> None:
+    """The downstand form's data are complete: a membrane, and every girder's steel section
+    below the deck. Raises ValueError naming what is missing."""
+    if bridge.membrane is None:
+        raise ValueError(f"{bridge.source or bridge.name}: the downstand form needs the deck's "
+                         "membrane ([membrane] E, poisson, thickness)")
+    for g in bridge.girders:
+        vals = (g.steel_A_m2, g.steel_I_m4, g.steel_offset_m, g.steel_zc_m)
+        if not all(np.isfinite(v) and v > 0 for v in vals):
+            raise ValueError(f"{bridge.source or bridge.name}: girder {g.name}: the downstand "
+                             "form needs steel_A, steel_I, steel_offset and steel_zc, all > 0")

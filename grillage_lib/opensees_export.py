@@ -24,6 +24,9 @@ from .elements import RX, RY, W
 
 def opensees_script(bridge: Bridge) -> str:
     """The text of an OpenSeesPy script building ``bridge``'s grillage (see module doc)."""
+    if bridge.form != "plane":
+        raise ValueError(f"{bridge.name}: the OpenSees export writes the plane form only "
+                         f"(mesh.form = 'plane'), not {bridge.form!r}")
     model = assemble(bridge, mass="lumped")
     grid = model.grid
     Md = model.M_full.diagonal()

@@ -15,7 +15,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from .assembly import Model, element_dofs
-from .elements import local_stiffness, transformation
+from .elements import eccentric_strain_rows, local_stiffness, transformation
 from .loads import point_operator, wheel_load_vector
 
 
@@ -126,15 +126,45 @@ class GirderGauge:
             EI += (w1 + w2) * grid.mem_EI[m]
         self.vector = vec                     # M_sag = vector @ u
         self.EI = EI                          # EI at the gauge (mean of the members used)
+        self._downstand = None
+        if grid.downstand:
+            # the deck-level axial strain and the curvature from the members' own fields
+            # (elements.eccentric_strain_rows), on [u, w, ry] of both ends (phi = -ry)
+            eps, kap = np.zeros(grid.n_dof), np.zeros(grid.n_dof)
+            sign = np.array([1, 1, -1, 1, 1, -1], float)
+            for m, w1, w2 in rows:
+                wt = w1 + w2
+                xi_m = xi if at_node is None else (1.0 if w2 > 0 else 0.0)
+                e_r, k_r = eccentric_strain_rows(grid.mem_L[m], grid.mem_EA[m],
+                                                 grid.mem_ES[m], xi_m)
+                n0, n1 = grid.mem_nodes[m]
+                d6 = [int(grid.u_dof(n0)), 3 * n0, 3 * n0 + 2,
+                      int(grid.u_dof(n1)), 3 * n1, 3 * n1 + 2]
+                np.add.at(eps, d6, wt * e_r * sign)
+                np.add.at(kap, d6, wt * k_r * sign)
+            self._downstand = (eps, kap, g.steel_offset_m + g.steel_zc_m)
 
     def moment(self, u: np.ndarray) -> np.ndarray:
         return self.vector @ u
 
-    def strain(self, u: np.ndarray, z_m: float = 0.0) -> np.ndarray:
+    def strain_vector(self, z_m: float = 0.0) -> np.ndarray:
+        """The row ``r`` (all DOFs) with ``strain = r @ u`` at height ``z_m`` above the girder's
+        bottom face, tension positive.
+
+        Plane form: ``(z_na - z) M / (E I)``. Downstand form: ``u' + d w''`` with ``d`` the
+        depth of the point below the deck's mid-surface (the girder's bottom face is
+        ``steel_offset + steel_zc`` below it), ``u'`` the deck-level axial strain and ``w''``
+        the curvature of the girder member's own fields (mean of the two members at a node)."""
+        if self._downstand is not None:
+            eps, kap, d_bottom = self._downstand
+            return eps + (d_bottom - z_m) * kap
         if not np.isfinite(self.z_na_m):
             raise ValueError(f"girder line {self.girder + 1} has no z_na: strain needs the "
                              "neutral-axis height (z_na) in the bridge file")
-        return (self.z_na_m - z_m) * self.moment(u) / self.EI
+        return (self.z_na_m - z_m) * self.vector / self.EI
+
+    def strain(self, u: np.ndarray, z_m: float = 0.0) -> np.ndarray:
+        return self.strain_vector(z_m) @ u
 
 
 def midspan_points(model: Model):

@@ -36,6 +36,10 @@ def _load_inputs(bridge, recordings):
         b = bridge_from_dict(d, file=str(bridge))
         if is_engineering_form(d):
             doc = d
+    if b.form != "plane":
+        raise InputError(b.source or None, "mesh.form", "'plane' for the diagnosis (its "
+                         "mechanisms change the plane form's transformed sections; the "
+                         "downstand form is for analysis)", b.form)
     notes = []
     if isinstance(recordings, Recordings):
         rec = recordings

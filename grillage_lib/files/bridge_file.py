@@ -16,19 +16,28 @@ from pathlib import Path
 
 import numpy as np
 
-from ..bridge import Bridge, Damping, Diaphragm, GirderLine, StiffnessModifier, TransverseSlab
+from ..bridge import (Bridge, Damping, Diaphragm, GirderLine, Membrane, StiffnessModifier,
+                      TransverseSlab)
 from ..units import InputError, parse_quantity
 from .common import check_keys as _check_keys, read_toml  # noqa: F401  (read_toml re-exported)
 
 _TOP_KEYS = {"bridge", "girders", "transverse", "mesh", "damping", "supports", "diaphragms",
-             "modifiers", "provenance"}
+             "modifiers", "membrane", "provenance"}
 # tables that belong to the engineering form only (compiled by files/engineering.py)
 _ENGINEERING_KEYS = {"deck", "girder_lines", "girder_layout", "sections", "barriers", "overlay",
                      "composite", "materials"}
 _BRIDGE_KEYS = {"name", "span", "skew", "deck_left_y", "deck_right_y", "notes"}
-_GIRDER_KEYS = {"name", "y", "E", "I", "G", "J", "mass", "polar_mass", "z_na", "depth", "notes"}
+_GIRDER_KEYS = {"name", "y", "E", "I", "G", "J", "mass", "polar_mass", "z_na", "depth", "notes",
+                "steel_A", "steel_I", "steel_offset", "steel_zc", "steel_mass", "strip_A",
+                "strip_I"}
+# the downstand form's girder keys: (key, family, required)
+_DOWNSTAND_KEYS = (("steel_A", "area", True), ("steel_I", "inertia", True),
+                   ("steel_offset", "length", True), ("steel_zc", "length", True),
+                   ("steel_mass", "mass_per_length", False), ("strip_A", "area", False),
+                   ("strip_I", "inertia", False))
+_MEMBRANE_KEYS = {"E", "poisson", "thickness", "notes"}
 _TRANSVERSE_KEYS = {"E", "thickness", "G", "stiffness_factor"}
-_MESH_KEYS = {"n_long", "x_nodes", "mass"}
+_MESH_KEYS = {"n_long", "x_nodes", "mass", "form"}
 _DAMPING_KEYS = {"model", "ratio", "modes"}
 _SUPPORT_KEYS = {"rotational_stiffness", "fixed_along_span"}
 
@@ -116,6 +125,11 @@ def _explicit(doc: dict, file) -> Bridge:
             return parse_quantity(val, fam, file=file, field=f"{where}.{key}", **kw)
 
         gname = str(g.get("name", f"G{k + 1}"))
+        down = {}
+        for key, fam, _ in _DOWNSTAND_KEYS:
+            if key in g:
+                down[key] = q(key, fam, positive=key in ("steel_A", "steel_I", "steel_zc"),
+                              nonnegative=key not in ("steel_A", "steel_I", "steel_zc"))
         girders.append(GirderLine(
             name=gname,
             y_m=q("y", "length"),
@@ -127,6 +141,11 @@ def _explicit(doc: dict, file) -> Bridge:
             polar_mass_kg_m=q("polar_mass", "polar_mass", "0 kg*m", nonnegative=True),
             z_na_m=q("z_na", "length", "nan m") if "z_na" in g else float("nan"),
             depth_m=q("depth", "length", positive=True) if "depth" in g else float("nan"),
+            **{f: down[key] for key, f in (
+                ("steel_A", "steel_A_m2"), ("steel_I", "steel_I_m4"),
+                ("steel_offset", "steel_offset_m"), ("steel_zc", "steel_zc_m"),
+                ("steel_mass", "steel_mass_kg_m"), ("strip_A", "strip_A_m2"),
+                ("strip_I", "strip_I_m4")) if key in down},
         ))
     ys = np.array([g.y_m for g in girders])
     if np.any(np.diff(ys) <= 0):
@@ -180,6 +199,36 @@ def _explicit(doc: dict, file) -> Bridge:
     mass_model = mesh.get("mass", "consistent")
     if mass_model not in ("consistent", "lumped"):
         raise InputError(file, "mesh.mass", "'consistent' or 'lumped'", mass_model)
+    form = mesh.get("form", "plane")
+    if form not in ("plane", "downstand"):
+        raise InputError(file, "mesh.form", "'plane' (a grillage of transformed sections) or "
+                         "'downstand' (the deck's membrane with the girders below it)", form)
+    membrane = None
+    if form == "downstand":
+        for k, g in enumerate(girders_doc):
+            for key, _, required in _DOWNSTAND_KEYS:
+                if required and key not in g:
+                    raise InputError(file, f"girders[{k}].{key}", "this key of the downstand "
+                                     "form (mesh.form = 'downstand')")
+            if "steel_mass" in g and girders[k].steel_mass_kg_m > girders[k].mass_kg_m:
+                raise InputError(file, f"girders[{k}].steel_mass", "at most the line's mass",
+                                 g["steel_mass"])
+        mb = _req(doc, "membrane", file, "")
+        _check_keys(mb, _MEMBRANE_KEYS, file, "membrane")
+        nu = parse_quantity(mb.get("poisson", 0.2), "ratio", file=file,
+                            field="membrane.poisson", nonnegative=True)
+        if not nu < 0.5:
+            raise InputError(file, "membrane.poisson", "a Poisson's ratio in [0, 0.5)",
+                             mb.get("poisson"))
+        membrane = Membrane(
+            E_pa=parse_quantity(_req(mb, "E", file, "membrane"), "modulus", file=file,
+                                field="membrane.E", positive=True),
+            poisson=nu,
+            thickness_m=parse_quantity(_req(mb, "thickness", file, "membrane"), "length",
+                                       file=file, field="membrane.thickness", positive=True))
+    elif "membrane" in doc:
+        raise InputError(file, "mesh.form", "'downstand' when the file has a [membrane] table",
+                         form)
 
     damping = _damping(doc.get("damping", {}), file)
 
@@ -270,7 +319,7 @@ def _explicit(doc: dict, file) -> Bridge:
                   skew_rad=skew, transverse=transverse, damping=damping, mass_model=mass_model,
                   deck_left_y_m=left, deck_right_y_m=right, bearing_rot_stiffness_nm_rad=k_rot,
                   sway_girders=tuple(sway), diaphragms=tuple(diaphragms),
-                  modifiers=tuple(modifiers),
+                  modifiers=tuple(modifiers), form=form, membrane=membrane,
                   source=str(file or ""))
 
 

@@ -45,7 +45,7 @@ _LINE = {"name", "y", "section", "haunch", "extra_mass", "I", "J", "mass", "z_na
 _BARRIER = {"side", "profile", "area", "density", "mass", "width", "E", "I", "centroid_height",
             "acts", "stiffness_fraction", "composite", "notes"}
 _DIAPHRAGM = {"x", "section", "E", "I", "G", "J", "notes"}
-_MESH = {"n_long", "x_nodes", "mass", "notes"}
+_MESH = {"n_long", "x_nodes", "mass", "form", "notes"}
 _PASS_THROUGH = ("damping", "supports", "modifiers")
 
 _MASS_EXAMPLE = ('a mass per length such as "305 lb/ft" or "450 kg/m", or a weight per length '
@@ -315,6 +315,21 @@ def engineering_to_explicit(doc: dict, file: str | None = None) -> dict:
         raise InputError(file, "barriers", "barrier widths that leave a roadway between them")
     t_eq = S.layered_slab_thickness(t, t_ov, E_ov / E_c) if ov_comp else t
 
+    mesh = _table(doc.get("mesh"), file, "mesh", _MESH, required=False)
+    downstand = mesh.get("form") == "downstand"
+    if downstand:
+        if frac < 1:
+            raise InputError(file, "composite.fraction", "100 % in the downstand form (its "
+                             "composite action comes from the geometry; partial interaction "
+                             "is not modelled)", c.get("fraction"))
+        if ov_comp:
+            raise InputError(file, "deck.overlay_composite", "false in the downstand form (the "
+                             "overlay counts as mass only)", d.get("overlay_composite"))
+        for i, bar in enumerate(barriers):
+            if bar["acts"] and bar["composite"]:
+                raise InputError(file, f"barriers[{i}].composite", "false in the downstand "
+                                 "form (a barrier acts there by its own bending only)", True)
+
     girders = []
     nl = len(lines)
     for k, g in enumerate(lines):
@@ -382,6 +397,21 @@ def engineering_to_explicit(doc: dict, file: str | None = None) -> dict:
             "G": _fmt(G_s, "Pa"), "J": _fmt(J, "m^4"), "mass": _fmt(mass, "kg/m"),
             "z_na": _fmt(z_na, "m"), "depth": _fmt(sec.depth_m, "m"),
         })
+        if downstand:
+            # the steel below the deck's mid-surface: half the slab, the haunch, and the
+            # steel above its own centroid; the overhang (fascia lines) and the strip's own
+            # plate bending at deck level, transformed to steel by E_deck / E_steel
+            over = (oh_left if k == 0 else 0.0) + (oh_right if k == nl - 1 else 0.0)
+            strip_I = (E_c / E_s) * b_trib * t**3 / 12.0
+            for bar in barriers:
+                if bar["acts"] and bar["side"] in (side, side_r):
+                    strip_I += bar["fraction"] * bar["E"] * bar["I"] / E_s
+            girders[-1].update({
+                "steel_A": _fmt(sec.A_m2, "m^2"), "steel_I": _fmt(sec.I_m4, "m^4"),
+                "steel_offset": _fmt(t / 2.0 + h_k + sec.depth_m - sec.y_c_m, "m"),
+                "steel_zc": _fmt(sec.y_c_m, "m"), "steel_mass": _fmt(sec.mass_kg_m, "kg/m"),
+                "strip_A": _fmt((E_c / E_s) * t * over, "m^2"),
+                "strip_I": _fmt(strip_I, "m^4")})
 
     out = {
         "bridge": {"span": _fmt(span, "m"), "skew": _fmt(skew, "rad"),
@@ -394,8 +424,10 @@ def engineering_to_explicit(doc: dict, file: str | None = None) -> dict:
         out["transverse"] = {"E": _fmt(E_c, "Pa"), "thickness": _fmt(t_eq, "m"),
                              "G": _fmt(G_c, "Pa")}
 
+    if downstand:
+        out["membrane"] = {"E": _fmt(E_c, "Pa"), "poisson": nu_c, "thickness": _fmt(t, "m")}
+
     # [mesh]
-    mesh = _table(doc.get("mesh"), file, "mesh", _MESH, required=False)
     mesh_out = {k: v for k, v in mesh.items() if k != "notes"}
     if "n_long" not in mesh and "x_nodes" not in mesh:
         mesh_out["n_long"] = default_n_long(span, ys)
