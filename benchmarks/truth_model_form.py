@@ -21,11 +21,16 @@ Three measurements per bridge of the independent set (the null truth, production
 4. **The deck's membrane coupling.** The truth (vertical masses only) again with the girders
    moved up to the deck's mid-surface with the engineer's composite inertia
    (:func:`concentric`): a continuous shell plate on concentric beams, which a plane grillage
-   idealises. If the torsional modes' gap closes there, it is the eccentric girders' coupling
-   through the deck's membrane (a downstand effect) that the plane grillage leaves out.
+   idealises.
+5. **Mesh convergence and the drilling rotation.** The truth (vertical masses only) at 1.2 and
+   0.6 m elements, with the girders' plan rotation free (version 1.3) and tied to the shell's
+   drilling rotation (version 1.2, ``Options(tie_plan_rotation=True)``). A model-form
+   difference converges with the mesh; a penalty artifact grows with it.
+6. **The downstand grillage** (``[mesh] form = "downstand"``, the engineer's file otherwise
+   unchanged) against the truth with vertical masses only.
 
 Run: ``python benchmarks/truth_model_form.py [ind_045ft ind_080ft_skew ind_120ft_plate]``
-(about 5 min; OpenSeesPy). It prints its figures; nothing is written.
+(about 8 min; OpenSeesPy). It prints its figures; nothing is written.
 """
 from __future__ import annotations
 
@@ -56,12 +61,14 @@ def mac(a, b):
     return float((a @ b) ** 2 / ((a @ a) * (b @ b)))
 
 
-def truth(dr, vertical_mass_only=False):
+def truth(dr, vertical_mass_only=False, opt=None, dx=None):
     """The null truth's model (:func:`independent_truth.solve_truth`), optionally with every
     mass acting vertically only."""
     import openseespy.opensees as ops
+    opt = opt or IT.Options()
+    dx = dx or DX
     if not vertical_mass_only:
-        return IT.solve_truth(dr, IT.Options(), [], DX)
+        return IT.solve_truth(dr, opt, [], dx)
     build, section, mass = IT.build_opensees, ops.section, ops.mass
 
     def section_without_density(*a):
@@ -83,7 +90,7 @@ def truth(dr, vertical_mass_only=False):
 
     IT.build_opensees = build_vertical
     try:
-        return IT.solve_truth(dr, IT.Options(), [], DX)
+        return IT.solve_truth(dr, opt, [], dx)
     finally:
         IT.build_opensees = build
 
@@ -196,6 +203,19 @@ def main(names):
               f"(no membrane coupling of their bending): f1-3 = {np.round(fc, 3)} Hz, "
               f"{np.round(100 * (fc / fv - 1), 1)} % from the eccentric truth's; the grillage's "
               f"gap to it {np.round(100 * (gm.frequencies_hz[:3] / fc - 1), 1)} %")
+        for tie in (False, True):
+            fs = [truth(dr, True, IT.Options(tie_plan_rotation=tie), dx).freqs_hz[:3]
+                  for dx in (1.2, 0.6)]
+            print(f"  5. plan rotation {'tied to the drilling DOF' if tie else 'free'}: f1-3 at "
+                  f"1.2 m {np.round(fs[0], 3)}, at 0.6 m {np.round(fs[1], 3)} Hz "
+                  f"({np.round(100 * (fs[1] / fs[0] - 1), 1)} %)")
+        doc = IT.tomllib.loads((ROOT / "data" / "independent_truth" / f"{name}.toml").read_text())
+        doc.setdefault("mesh", {})["form"] = "downstand"
+        from grillage_lib.files.bridge_file import bridge_from_dict
+        fd = solve_modes(assemble(bridge_from_dict(doc, file=name)), 3).frequencies_hz
+        print(f"  6. the downstand grillage: f1-3 = {np.round(fd, 3)} Hz, gap to the truth "
+              f"with vertical masses only {np.round(100 * (fd / fv - 1), 1)} % (the plane "
+              f"grillage's {np.round(100 * (gm.frequencies_hz[:3] / fv - 1), 1)} %)")
         sys.stdout.flush()
 
 

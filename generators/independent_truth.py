@@ -11,8 +11,14 @@ compiled member properties):
   included, on an oblique mesh where the bridge is skewed;
 * **girders**: elastic beam elements at the steel section's centroid, *below* the deck
   (slab mid-surface + haunch + steel above the centroid), tied to the deck nodes above by rigid
-  links (``rigidLink beam``), so that composite action comes from the geometry; the steel's own
-  mass and the haunch concrete on the girder;
+  links (``rigidLink beam`` down to the centroid, then a stiff connection in every DOF but the
+  rotation about the vertical), so that composite action comes from the geometry; the steel's
+  own mass and the haunch concrete on the girder. The plan rotation is left free because
+  ShellMITC4's drilling rotation is a penalty variable, not the slab's rotation: a girder tied
+  to it bends about its weak axis against it, a stiffness that grows as the mesh is refined
+  (version 1.2 did so: its torsional modes rose 3.41 -> 3.56 -> 3.65 Hz at 1.2, 0.6 and 0.4 m
+  elements on the 80 ft bridge, while this version's stay at 3.280, 3.278, 3.278 Hz;
+  ``benchmarks/truth_model_form.py``, section 5);
 * **bearings** at the bottom flange (a stiff stool from the girder end node down to a bearing
   node), free to rotate: at the first bearing line the middle girder's bearing is fixed along
   the span and the others slide, at the second line every bearing slides; all are guided
@@ -100,7 +106,7 @@ from grillage_lib.files.output import write_atomic          # noqa: E402
 from grillage_lib.sections import new_jersey_barrier, plate_girder, w_shape, w_shape_table  # noqa: E402
 from grillage_lib.units import parse_quantity                # noqa: E402
 
-VERSION = "1.2"
+VERSION = "1.3"                # 1.3: the girders' plan rotation no longer tied to the shell's drilling DOF
 IN, FT, MPH, KIP = 0.0254, 0.3048, 0.44704, 4448.2216152605
 PSF_KG_M2 = 4.882427636
 G_ACC = 9.80665
@@ -235,6 +241,9 @@ class Options:
     soft_girders: tuple = ()            # which girders' bearings are soft (empty: all)
     fixed_x: str = "middle"             # bearings fixed along the span at the first line:
                                         # the "middle" girder's only (default), or "all"
+    tie_plan_rotation: bool = False     # version 1.2's links: the girders' rotation about the
+                                        # vertical tied to the shell's drilling rotation (kept
+                                        # to measure it: benchmarks/truth_model_form.py)
 
 
 @dataclass
@@ -338,27 +347,31 @@ def build_opensees(dr: Drawings, opt: Options, dx_target: float) -> Built:
             mass[int(girder[k, i])] += 0.5 * m_line * Le
             mass[int(girder[k, i + 1])] += 0.5 * m_line * Le
             et += 1
-        # composite: rigid links (or slip links of finite shear stiffness)
+        # composite: a rigid link from the deck node down to the girder's centroid, then a
+        # stiff connection to the girder node in every DOF but the rotation about the vertical
+        # (or slip links of finite shear stiffness along the span). The plan rotation is left
+        # free: ShellMITC4's drilling rotation is a penalty variable, not the rotation of the
+        # slab, and a girder tied to it bends laterally against it, a stiffness that grows
+        # without bound as the mesh is refined (benchmarks/truth_model_form.py, section 5)
         for i in range(nx):
             dn, gn = int(deck[i, mesh.jg[k]]), int(girder[k, i])
-            if opt.slip_k is None:
-                ops.rigidLink("beam", dn, gn)
-            else:
-                ops.node(tag, *ops.nodeCoord(gn))
-                mass[tag] = 0.0
-                ops.rigidLink("beam", dn, tag)
-                trib = (mesh.xi[1] - mesh.xi[0]) * (0.5 if i in (0, nx - 1) else 1.0)
-                ks = opt.slip_k * trib
-                big = RIGID * dr.E_s * s.A / (mesh.xi[1] - mesh.xi[0])
-                bigr = RIGID * dr.E_s * s.I / (mesh.xi[1] - mesh.xi[0])
-                mt = 100 + 10 * (k * nx + i)
-                ops.uniaxialMaterial("Elastic", mt, ks)
-                ops.uniaxialMaterial("Elastic", mt + 1, big)
-                ops.uniaxialMaterial("Elastic", mt + 2, bigr)
-                ops.element("zeroLength", et, tag, gn, "-mat", mt, mt + 1, mt + 1, mt + 2, mt + 2,
-                            mt + 2, "-dir", 1, 2, 3, 4, 5, 6)
-                et += 1
-                tag += 1
+            ops.node(tag, *ops.nodeCoord(gn))
+            mass[tag] = 0.0
+            ops.rigidLink("beam", dn, tag)
+            dxe = mesh.xi[1] - mesh.xi[0]
+            trib = dxe * (0.5 if i in (0, nx - 1) else 1.0)
+            big = RIGID * dr.E_s * s.A / dxe
+            bigr = RIGID * dr.E_s * s.I / dxe
+            ks = big if opt.slip_k is None else opt.slip_k * trib
+            mt = 100 + 10 * (k * nx + i)
+            ops.uniaxialMaterial("Elastic", mt, ks)
+            ops.uniaxialMaterial("Elastic", mt + 1, big)
+            ops.uniaxialMaterial("Elastic", mt + 2, bigr)
+            tie = ([mt + 2], [6]) if opt.tie_plan_rotation else ([], [])
+            ops.element("zeroLength", et, tag, gn, "-mat", mt, mt + 1, mt + 1, mt + 2, mt + 2,
+                        *tie[0], "-dir", 1, 2, 3, 4, 5, *tie[1])
+            et += 1
+            tag += 1
     # bearings at the bottom flange: stool, bearing node, supports
     bear = []
     for k, s in enumerate(built.dr.steel):
@@ -408,13 +421,23 @@ def build_opensees(dr: Drawings, opt: Options, dx_target: float) -> Built:
         if opt.barrier_edge > 0:
             zc = 0.5 * dr.t + bar.y_c_m
             nodes = []
-            for i in range(nx):
+            for i in range(nx):           # linked as the girders are (plan rotation free)
                 x, y, _ = ops.nodeCoord(int(deck[i, j]))
                 ops.node(tag, x, y, zc)
                 mass[tag] = 0.0
                 ops.rigidLink("beam", int(deck[i, j]), tag)
-                nodes.append(tag)
-                tag += 1
+                ops.node(tag + 1, x, y, zc)
+                mass[tag + 1] = 0.0
+                dxe = mesh.xi[1] - mesh.xi[0]
+                mt = 200000 + 10 * ((0 if side == "left" else 1) * nx + i)
+                ops.uniaxialMaterial("Elastic", mt, RIGID * dr.E_c * bar.A_m2 / dxe)
+                ops.uniaxialMaterial("Elastic", mt + 1, RIGID * dr.E_c * bar.I_m4 / dxe)
+                tie = ([mt + 1], [6]) if opt.tie_plan_rotation else ([], [])
+                ops.element("zeroLength", et, tag, tag + 1, "-mat", mt, mt, mt, mt + 1, mt + 1,
+                            *tie[0], "-dir", 1, 2, 3, 4, 5, *tie[1])
+                et += 1
+                nodes.append(tag + 1)
+                tag += 2
             Gc = dr.E_c / (2 * (1 + dr.nu_c))
             for a, b_ in zip(nodes, nodes[1:]):
                 ops.element("elasticBeamColumn", et, a, b_, bar.A_m2 * opt.barrier_edge, dr.E_c,

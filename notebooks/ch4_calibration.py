@@ -434,16 +434,29 @@ else:
 # on beam girders (another model form than the grillage, as a real bridge is). Nothing is
 # concealed in them but that model form, so the right answer is `no_missing_physics`.
 #
-# All three come out wrong today, and `python benchmarks/truth_model_form.py`
-# (`results/benchmarks/truth_model_form.txt`) measures why the engineer's plane grillage sits
-# further from these truths than the diagnosis's model-form budget allows:
+# All three come out wrong today. `python benchmarks/truth_model_form.py`
+# (`results/benchmarks/truth_model_form.txt`) measures how the engineer's plane grillage sits
+# against these truths:
 #
-# - The eccentric girders' bending is coupled through the deck's membrane. With the girders
-#   moved up to the deck's level, the truths lose 8.6-14.2 % of their torsional f2 and
-#   14.1-26.1 % of f3 on the 80 ft and 120 ft bridges, and the plane grillage then matches them
-#   to 0.2-5.7 %. A plane grillage has no such coupling; a downstand grillage has.
-# - On the 45 ft bridge the superstructure's sway about its fixed bottom-flange bearing lowers
-#   f1 by 2.4 %, which the diagnosis takes for added mass.
+# - Against the truth with every mass acting vertically, f1-f3 are within +2.1 to +8.5 %
+#   (45 ft), -3.6 to +3.1 % (80 ft) and -0.2 to +2.2 % (120 ft). An earlier version of the
+#   truth tied each girder's plan rotation to the shell's drilling rotation, a penalty
+#   variable: its torsional modes then stiffened as the mesh was refined (by 3.6-4.6 % and
+#   5.7-6.6 % on f2 and f3 from 1.2 to 0.6 m elements), a gap of 8-16 % that was the truth's
+#   artifact, not the grillage's.
+# - The truth's horizontal inertia, which a plane grillage has not: the sway of the
+#   superstructure about its fixed bottom-flange bearing lowers f1 by 1.3-2.5 %, and the
+#   girders swinging across below the deck lower f3 by 3.7-7.3 %.
+# - The diagnosis's own budget test finds the engineer's model inside the budget on every
+#   sensor and on the first frequency of the 45 ft and 120 ft bridges (on the 80 ft one a
+#   gauge on the fascia girder near the bearing is outside). What names mechanisms there is
+#   the second gate, the evidence beyond the budget. On the 45 ft case, 74 % of added mass's
+#   evidence (57,816 of 78,364 chi-square units, against a penalty of 10) comes from the
+#   accelerations during the crossing and most of the rest from the strain records' free
+#   vibration. The budget holds a frequency error as a linear term, ``(t - t_0) dP/dt``,
+#   true while the phase drift is a small part of a cycle; the 4.7 % gap (0.29 Hz) drifts
+#   0.35-1.4 cycles over one crossing of the HS20 at 40-10 mph. And the discrepancy it allows
+#   scales with the prediction sample by sample, which is small in the free vibration.
 
 # %%
 def load_module(name, path):
