@@ -18,7 +18,10 @@ from .elements import (RX, RY, W, eccentric_beam_stiffness, eccentric_mass, loca
                        local_stiffness, membrane_stiffness, to_global)
 from .grid import GIRDER, Grid, build_grid
 
-PENALTY = 1.0e6   # along-span bearing restraint of the downstand form, x the stiffest EA / L
+# along-span bearing restraint of the downstand form, x the stiffest member's EA / L: its own
+# compliance is 1e-4 of one element's axial flexibility; a stiffer spring costs the eigen
+# solve's accuracy (1e6: f1 to 4e-7 between two solves)
+PENALTY = 1.0e4
 
 
 def element_dofs(grid: Grid) -> np.ndarray:

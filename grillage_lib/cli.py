@@ -71,7 +71,12 @@ def cmd_info(args):
                        " kip*in/rad" if b.bearing_rot_stiffness_nm_rad else "free")
                     + (f"; the superstructure sways with the end rotation of "
                        f"{', '.join(b.girders[k].name for k in b.sway_girders)} (held along "
-                       "the span at the bottom face)" if b.sway_girders else ""),
+                       "the span at the bottom face)" if b.sway_girders else "")
+                    + ("; downstand form: deck v fixed at the bearings (guided across), "
+                       + ("the girders above held along the span at their bottom face"
+                          if b.sway_girders else "the middle girder held along the span at "
+                          "the cross-section's neutral axis") if g.downstand else ""),
+        "form": b.form,
         "damping": {"model": b.damping.model, "ratio": b.damping.ratio,
                     "modes": list(b.damping.modes)},
         "girders": rows,

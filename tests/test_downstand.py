@@ -168,3 +168,40 @@ def test_downstand_input_errors_name_the_field(change, field):
     with pytest.raises(InputError) as err:
         bridge_from_dict(doc, file="b.toml")
     assert field in str(err.value)
+
+
+def test_command_line_runs_the_downstand_form(tmp_path, capsys):
+    # grillage info and modes on a downstand file: the form and its supports are reported, and
+    # the first frequency is the assembled model's (to 1e-7: six modes against one from the
+    # dense solver, on a matrix that holds the bearing's stiff spring)
+    import json
+    from grillage_lib.cli import main
+    path = tmp_path / "b.toml"
+    path.write_text('''[bridge]
+name = "t"
+span = "60 ft"
+[deck]
+thickness = "8 in"
+density = "150 lb/ft^3"
+fc = "4 ksi"
+overhang_left = "3 ft"
+overhang_right = "3 ft"
+[girder_layout]
+spacings = ["8 ft", "8 ft"]
+[[girder_lines]]
+section = "W33X130"
+[[girder_lines]]
+section = "W33X130"
+[[girder_lines]]
+section = "W33X130"
+[mesh]
+n_long = 12
+form = "downstand"
+''')
+    main(["info", str(path), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert out["form"] == "downstand" and "neutral axis" in out["supports"]
+    main(["modes", str(path), "--json"])
+    f = json.loads(capsys.readouterr().out)["frequencies_hz"][0]
+    assert f == pytest.approx(solve_modes(assemble(bridge_from_dict(_engineering_doc())),
+                                          1).frequencies_hz[0], rel=1e-7)
