@@ -5,6 +5,8 @@
     python benchmarks/diagnosis_cases.py --only case_03 case_17
     python benchmarks/diagnosis_cases.py --set unseen    # 8 cases on a bridge the 32 never use
     python benchmarks/diagnosis_cases.py --set independent   # 36 cases on a shell-deck truth
+    python benchmarks/diagnosis_cases.py --set independent --score-only   # score the reports
+                                                             # already in the case folders
 
 Cases go to ``results/benchmark_cases/<case>/`` (generators/benchmark_cases.py). Each is copied
 without its ``truth.json`` into a temporary folder and diagnosed there, so the diagnosis cannot
@@ -108,6 +110,9 @@ def main(argv=None):
                         "36 of the independent shell-deck truth (generators/independent_truth.py)")
     p.add_argument("--generate-only", action="store_true",
                    help="generate (cache) the set's missing cases and stop, without diagnosing")
+    p.add_argument("--score-only", action="store_true",
+                   help="score the diagnosis.json already written in each case folder (cases "
+                        "without one are skipped), without generating or diagnosing")
     a = p.parse_args(argv)
     out = Path(a.out or OUTS[a.set])
     if a.set == "independent":
@@ -116,8 +121,13 @@ def main(argv=None):
     else:
         gen = _generator()
         cases = [c for c in gen.case_set(a.set) if not a.only or c.name in a.only]
-    todo = [c.name for c in cases
-            if a.regenerate or not (out / c.name / "truth.json").exists()]
+    if a.score_only:
+        cases = [c for c in cases if (out / c.name / "diagnosis.json").exists()
+                 and (out / c.name / "truth.json").exists()]
+        if not cases:
+            raise SystemExit(f"no case in {out} has both truth.json and diagnosis.json")
+    todo = [] if a.score_only else [
+        c.name for c in cases if a.regenerate or not (out / c.name / "truth.json").exists()]
     if todo and a.set == "independent":
         print(f"generating {len(todo)} independent case(s) into {out} (minutes each) ...", flush=True)
         if a.regenerate:
@@ -140,6 +150,19 @@ def main(argv=None):
     for c in cases:
         folder = out / c.name
         truth = json.loads((folder / "truth.json").read_text())
+        if a.score_only:
+            rep = json.loads((folder / "diagnosis.json").read_text())
+            sc = score_case(truth, rep)
+            n_runs = len([ln for ln in (folder / "runs.csv").read_text().splitlines()[1:] if ln.strip()])
+            n_sens = len([ln for ln in (folder / "sensors.csv").read_text().splitlines()[1:] if ln.strip()])
+            wall = float(rep.get("timing_s", {}).get("total_s", float("nan")))
+            rows.append({"case": c.name, "bridge": c.site, "runs": n_runs, "sensors": n_sens,
+                         "truth": label(truth["verdict"], sc["truth_ids"], truth.get("decoy")),
+                         "got": label(rep["verdict"], sc["got_ids"]),
+                         "severity_sigma": truth.get("severity_sigma"), "wall_s": wall, **sc})
+            print(f"{c.name} ({c.site}): truth {rows[-1]['truth']:<28} diagnosis "
+                  f"{rows[-1]['got']:<28} {'PASS' if sc['pass'] else 'FAIL'}  {wall:5.1f} s")
+            continue
         with tempfile.TemporaryDirectory(prefix="blind_") as tmp:
             blind = Path(tmp) / c.name
             shutil.copytree(folder, blind, ignore=shutil.ignore_patterns(
