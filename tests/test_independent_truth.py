@@ -1,7 +1,7 @@
 """The independent truth generator (generators/independent_truth.py): a committed run is
 reproduced, and the shell-deck truth agrees with hand formulas by another route.
 
-Both use the coarse mesh (shell elements about 1.5 m) so that they take seconds.
+They use coarse meshes (shell elements 0.9-1.5 m) so that they take seconds.
 """
 import gzip
 import importlib.util
@@ -75,3 +75,22 @@ def test_committed_run_is_reproduced():
         both = ~np.isnan(ref[:, j])
         assert (np.isnan(new[:, j]) == ~both).all()
         assert np.max(np.abs(new[both, j] - ref[both, j])) <= 2 * q + 1e-12, c
+
+
+def test_torsional_modes_converge_with_the_mesh():
+    """A model form converges as the shell mesh is refined; a penalty artifact grows with it.
+    On the 45 ft bridge, from 1.5 m to 0.9 m elements, the truth's torsional f2 and transverse
+    f3 must move by less than 0.5 % (measured -0.30 and -0.09 %), while version 1.2's links (the
+    girders' plan rotation tied to ShellMITC4's drilling rotation, ``tie_plan_rotation=True``)
+    move them by more than 1 % (measured +1.89 and +3.44 %; 3.6 and 5.8 % from 1.2 to 0.6 m:
+    benchmarks/truth_model_form.py, section 5). About 15 s."""
+    gen = _gen()
+    dr = gen.read_drawings(ROOT / gen.SITES["ind045"].file)
+
+    def change(tie):
+        f = [gen.solve_truth(dr, gen.Options(tie_plan_rotation=tie), [], dx).freqs_hz[1:3]
+             for dx in (1.5, 0.9)]
+        return np.abs(f[1] / f[0] - 1)
+
+    assert np.all(change(False) < 0.005), change(False)
+    assert np.any(change(True) > 0.01), change(True)
