@@ -5,7 +5,6 @@ They use coarse meshes (shell elements 0.9-1.5 m) so that they take seconds.
 """
 import gzip
 import importlib.util
-import io
 import sys
 from pathlib import Path
 
