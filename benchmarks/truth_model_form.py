@@ -48,7 +48,7 @@ sys.path.insert(0, str(ROOT / "generators"))
 import independent_truth as IT  # noqa: E402
 
 from grillage_lib.assembly import assemble  # noqa: E402
-from grillage_lib.files.bridge_file import load_bridge  # noqa: E402
+from grillage_lib.files.bridge_file import bridge_from_dict, load_bridge  # noqa: E402
 from grillage_lib.loads import point_operator  # noqa: E402
 from grillage_lib.modal import solve_modes  # noqa: E402
 
@@ -211,7 +211,6 @@ def main(names):
                   f"({np.round(100 * (fs[1] / fs[0] - 1), 1)} %)")
         doc = IT.tomllib.loads((ROOT / "data" / "independent_truth" / f"{name}.toml").read_text())
         doc.setdefault("mesh", {})["form"] = "downstand"
-        from grillage_lib.files.bridge_file import bridge_from_dict
         fd = solve_modes(assemble(bridge_from_dict(doc, file=name)), 3).frequencies_hz
         print(f"  6. the downstand grillage: f1-3 = {np.round(fd, 3)} Hz, gap to the truth "
               f"with vertical masses only {np.round(100 * (fd / fv - 1), 1)} % (the plane "

@@ -32,10 +32,7 @@ def element_dofs(grid: Grid) -> np.ndarray:
 
 
 def _assemble(grid: Grid, ke: np.ndarray) -> sp.csr_matrix:
-    dofs = element_dofs(grid)
-    rows = np.repeat(dofs, 6, axis=1).ravel()
-    cols = np.tile(dofs, (1, 6)).ravel()
-    return sp.csr_matrix((ke.reshape(-1), (rows, cols)), shape=(grid.n_dof, grid.n_dof))
+    return _add_blocks((grid.n_dof, grid.n_dof), element_dofs(grid), ke)
 
 
 @dataclass
@@ -100,10 +97,6 @@ class Model:
         """Total translational mass (sum of the vertical-DOF mass under a unit heave)."""
         return heave_mass(self.grid, self.M_full)
 
-    def member_global_stiffness(self) -> np.ndarray:
-        g = self.grid
-        return to_global(local_stiffness(g.mem_L, g.mem_EI, g.mem_GJ), g.mem_alpha)
-
 
 def support_dofs(grid: Grid) -> np.ndarray:
     """Fixed DOFs: w and rx at both bearing lines of every girder line; in the downstand form
@@ -131,6 +124,7 @@ def _eccentric_map(grid: Grid):
 
 
 def _add_blocks(shape, dofs, blocks):
+    """Sparse sum of element blocks ``blocks`` (n, k, k) at the global DOFs ``dofs`` (n, k)."""
     rows = np.repeat(dofs, dofs.shape[1], axis=1).ravel()
     cols = np.tile(dofs, (1, dofs.shape[1])).ravel()
     return sp.csr_matrix((blocks.reshape(-1), (rows, cols)), shape=shape)

@@ -129,6 +129,21 @@ def _eccentric_rows(L, xi):
     return eps, kap
 
 
+def _eccentric_k7(L, EA, ES, ED):
+    """The eccentric element's stiffness on ``[u1, u2, b, w1, phi1, w2, phi2]`` before the
+    bubble ``b`` is condensed (3-point Gauss, exact for these fields)."""
+    L, EA, ES, ED = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (L, EA, ES, ED)))
+    k7 = np.zeros(L.shape + (7, 7))
+    for xi, wt in zip(*_GAUSS3):
+        e, c = _eccentric_rows(L, xi)
+        k7 += wt * L[..., None, None] * (
+            EA[..., None, None] * e[..., :, None] * e[..., None, :]
+            + ES[..., None, None] * (e[..., :, None] * c[..., None, :]
+                                     + c[..., :, None] * e[..., None, :])
+            + ED[..., None, None] * c[..., :, None] * c[..., None, :])
+    return k7
+
+
 def eccentric_beam_stiffness(L, EA, ES, ED):
     """Axial and bending stiffness of a longitudinal member whose parts lie off the deck's
     mid-surface (Hambly 1991, ch. 5, the downstand grillage), on local ``[u1, w1, phi1, u2, w2,
@@ -143,15 +158,7 @@ def eccentric_beam_stiffness(L, EA, ES, ED):
     linearly along the element as the curvature does (without it the element locks under a
     varying moment); ``w`` is the Hermite cubic. Exact (3-point Gauss) for these fields.
     """
-    L, EA, ES, ED = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (L, EA, ES, ED)))
-    k7 = np.zeros(L.shape + (7, 7))
-    for xi, wt in zip(*_GAUSS3):
-        e, c = _eccentric_rows(L, xi)
-        k7 += wt * L[..., None, None] * (
-            EA[..., None, None] * e[..., :, None] * e[..., None, :]
-            + ES[..., None, None] * (e[..., :, None] * c[..., None, :]
-                                     + c[..., :, None] * e[..., None, :])
-            + ED[..., None, None] * c[..., :, None] * c[..., None, :])
+    k7 = _eccentric_k7(L, EA, ES, ED)
     keep = [0, 1, 3, 4, 5, 6]
     kb = k7[..., 2, 2]
     safe = np.where(kb > 0, kb, 1.0)
@@ -168,11 +175,8 @@ def eccentric_strain_rows(L, EA, ES, xi):
     :func:`eccentric_beam_stiffness`'s element, as rows on its local ``[u1, w1, phi1, u2, w2,
     phi2]`` (the bubble recovered from its condensation: ``b = -(k_bb)^-1 k_b. q``), so that the
     strain at depth ``d`` below the deck is ``(eps + d kap) @ q``."""
-    L, EA, ES = (np.asarray(v, dtype=float) for v in (L, EA, ES))
-    k7 = np.zeros(7)
-    for x_, wt in zip(*_GAUSS3):
-        e, c = _eccentric_rows(L[None], x_)
-        k7 += wt * L * (EA * e[0, 2] * e[0] + ES * (e[0, 2] * c[0] + c[0, 2] * e[0]))
+    L = np.asarray(L, dtype=float)
+    k7 = _eccentric_k7(L, EA, ES, 0.0)[2]          # the bubble's row (ED does not enter it)
     e, c = _eccentric_rows(L[None], xi)
     e, c = e[0], c[0]
     keep = [0, 1, 3, 4, 5, 6]

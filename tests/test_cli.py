@@ -2,6 +2,7 @@
 import json
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +10,10 @@ import pandas as pd
 import pytest
 
 from conftest import ROOT
+from grillage_lib.assembly import assemble
 from grillage_lib.cli import main
+from grillage_lib.files.bridge_file import bridge_from_dict
+from grillage_lib.modal import solve_modes
 
 BEAM = ROOT / "tests" / "data" / "beam_explicit.toml"
 I287 = ROOT / "data" / "bridges" / "i287_span_092ft.toml"
@@ -208,3 +212,38 @@ def test_debug_shows_traceback(tmp_path):
     r = subprocess.run([sys.executable, "-m", "grillage_lib", "info", str(path), "--debug"],
                        capture_output=True, text=True)
     assert r.returncode != 0 and "Traceback" in r.stderr
+
+
+def test_downstand_form_on_the_command_line(tmp_path, capsys):
+    # grillage info and modes on a downstand file: the form and its supports are reported, and
+    # the first frequency is the assembled model's (to 1e-7: six modes against one from the
+    # dense solver, on a matrix that holds the bearing's stiff spring)
+    path = tmp_path / "b.toml"
+    path.write_text('''[bridge]
+name = "t"
+span = "60 ft"
+[deck]
+thickness = "8 in"
+density = "150 lb/ft^3"
+fc = "4 ksi"
+overhang_left = "3 ft"
+overhang_right = "3 ft"
+[girder_layout]
+spacings = ["8 ft", "8 ft"]
+[[girder_lines]]
+section = "W33X130"
+[[girder_lines]]
+section = "W33X130"
+[[girder_lines]]
+section = "W33X130"
+[mesh]
+n_long = 12
+form = "downstand"
+''')
+    _, text, _ = run_cli(capsys, "info", path, "--json")
+    out = json.loads(text)
+    assert out["form"] == "downstand" and "neutral axis" in out["supports"]
+    _, text, _ = run_cli(capsys, "modes", path, "--json")
+    f = json.loads(text)["frequencies_hz"][0]
+    model = assemble(bridge_from_dict(tomllib.loads(path.read_text())))
+    assert f == pytest.approx(solve_modes(model, 1).frequencies_hz[0], rel=1e-7)

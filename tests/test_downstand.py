@@ -2,12 +2,13 @@
 offsets) against hand results: the transformed-section beam, the plane-stress patch test, and
 the superstructure's sway about bearings at the bottom face."""
 import copy
+import dataclasses
 
 import numpy as np
 import pytest
 
 from grillage_lib.assembly import assemble
-from grillage_lib.bridge import Bridge, GirderLine, Membrane
+from grillage_lib.bridge import Bridge, GirderLine, Membrane, TransverseSlab
 from grillage_lib.elements import membrane_stiffness
 from grillage_lib.files.bridge_file import bridge_from_dict
 from grillage_lib.modal import solve_modes
@@ -116,19 +117,17 @@ def test_sway_about_bottom_face_bearings_lowers_f1_by_the_hand_value(beam_free_b
 
 @pytest.fixture
 def beam_free_bridge():
+    """Three identical composite lines 2 m apart, so that the membrane and the transverse
+    members are present: the membrane carries the deck between the lines (its E t over the
+    2 m spacing is A_D E), the two fascia lines half of A_D each as strips."""
     m, _, _ = composite_line(16)
     b = m.bridge
-    # three identical lines 2 m apart so the membrane and the transverse members are present
-    gs = tuple(GirderLine(f"G{k + 1}", 2.0 * k, **{f: getattr(b.girders[0], f) for f in (
-        "E_pa", "I_m4", "G_pa", "J_m4", "mass_kg_m", "z_na_m", "steel_A_m2", "steel_I_m4",
-        "steel_offset_m", "steel_zc_m", "steel_mass_kg_m", "strip_I_m4")},
-        strip_A_m2=0.0) for k in range(3))
-    from grillage_lib.bridge import TransverseSlab
-    # the membrane carries the deck between the lines: its E t per line width equals A_D E
-    mb = Membrane(E * A_D / (2.0 * 0.25), 0.2, 0.25)
-    edge = tuple(g.__class__(**{**g.__dict__, "strip_A_m2": A_D / 2}) if k in (0, 2) else g
-                 for k, g in enumerate(gs))
-    return b.replace(girders=edge, membrane=mb, transverse=TransverseSlab(2.6e10, 0.25, 1.1e10))
+    g0 = b.girders[0]
+    gs = tuple(dataclasses.replace(g0, name=f"G{k + 1}", y_m=2.0 * k,
+                                   strip_A_m2=A_D / 2 if k in (0, 2) else 0.0)
+               for k in range(3))
+    return b.replace(girders=gs, membrane=Membrane(E * A_D / (2.0 * 0.25), 0.2, 0.25),
+                     transverse=TransverseSlab(2.6e10, 0.25, 1.1e10))
 
 
 def _engineering_doc():
@@ -169,39 +168,3 @@ def test_downstand_input_errors_name_the_field(change, field):
         bridge_from_dict(doc, file="b.toml")
     assert field in str(err.value)
 
-
-def test_command_line_runs_the_downstand_form(tmp_path, capsys):
-    # grillage info and modes on a downstand file: the form and its supports are reported, and
-    # the first frequency is the assembled model's (to 1e-7: six modes against one from the
-    # dense solver, on a matrix that holds the bearing's stiff spring)
-    import json
-    from grillage_lib.cli import main
-    path = tmp_path / "b.toml"
-    path.write_text('''[bridge]
-name = "t"
-span = "60 ft"
-[deck]
-thickness = "8 in"
-density = "150 lb/ft^3"
-fc = "4 ksi"
-overhang_left = "3 ft"
-overhang_right = "3 ft"
-[girder_layout]
-spacings = ["8 ft", "8 ft"]
-[[girder_lines]]
-section = "W33X130"
-[[girder_lines]]
-section = "W33X130"
-[[girder_lines]]
-section = "W33X130"
-[mesh]
-n_long = 12
-form = "downstand"
-''')
-    main(["info", str(path), "--json"])
-    out = json.loads(capsys.readouterr().out)
-    assert out["form"] == "downstand" and "neutral axis" in out["supports"]
-    main(["modes", str(path), "--json"])
-    f = json.loads(capsys.readouterr().out)["frequencies_hz"][0]
-    assert f == pytest.approx(solve_modes(assemble(bridge_from_dict(_engineering_doc())),
-                                          1).frequencies_hz[0], rel=1e-7)
