@@ -69,7 +69,12 @@ def score_parameter(truth, got, sd):
             and abs(got - truth) <= 2 * sd)
 
 
-def score_case(truth, rep):
+def score_case(truth, rep, heldout_rms_max=1.3):
+    """A case is right when its verdict, its mechanism set and every scored parameter are
+    (:func:`score_parameter`) and, where ``heldout_rms_max`` is given, the held-out
+    noise-normalised RMS after the fit is at most that (issue 5's rule for records made on
+    the grillage itself; None for the independent set, whose records carry the shell-deck
+    truth's model-form gap, many noise SDs: issue 12 scores verdict, set and parameters)."""
     ok_verdict = rep["verdict"] == truth["verdict"]
     t_ids = sorted(m["id"] for m in truth["mechanisms"])
     g_ids = sorted(m["id"] for m in rep["mechanisms"])
@@ -85,7 +90,7 @@ def score_case(truth, rep):
                 params.append((m["id"], name, tv, gv, sd, score_parameter(tv, gv, sd)))
     ok_params = ok_set and all(p[-1] for p in params)
     ho = rep["fit"]["heldout"].get("after", {}).get("rms")
-    ok_ho = ho is None or ho <= 1.3
+    ok_ho = ho is None or heldout_rms_max is None or ho <= heldout_rms_max
     return {"verdict": ok_verdict, "set": ok_set, "params": ok_params, "heldout_rms": ho,
             "heldout_ok": ok_ho, "pass": ok_set and ok_params and ok_ho, "details": params,
             "truth_ids": t_ids, "got_ids": g_ids}
@@ -113,7 +118,14 @@ def main(argv=None):
     p.add_argument("--score-only", action="store_true",
                    help="score the diagnosis.json already written in each case folder (cases "
                         "without one are skipped), without generating or diagnosing")
+    p.add_argument("--idealisation-scale", type=float, default=1.0,
+                   help="the diagnosis's idealisation_scale (default 1, a real bridge's "
+                        "allowance; the book's table of the score against the allowance "
+                        "varies it)")
     a = p.parse_args(argv)
+    scale = a.idealisation_scale
+    rms_max = None if a.set == "independent" else 1.3
+    print(f"idealisation_scale = {scale:g}", flush=True)
     out = Path(a.out or OUTS[a.set])
     if a.set == "independent":
         gen = _generator("independent_truth")
@@ -152,7 +164,7 @@ def main(argv=None):
         truth = json.loads((folder / "truth.json").read_text())
         if a.score_only:
             rep = json.loads((folder / "diagnosis.json").read_text())
-            sc = score_case(truth, rep)
+            sc = score_case(truth, rep, rms_max)
             n_runs = len([ln for ln in (folder / "runs.csv").read_text().splitlines()[1:] if ln.strip()])
             n_sens = len([ln for ln in (folder / "sensors.csv").read_text().splitlines()[1:] if ln.strip()])
             wall = float(rep.get("timing_s", {}).get("total_s", float("nan")))
@@ -169,12 +181,13 @@ def main(argv=None):
                 "truth.json", "diagnosis.json", "diagnosis.txt", "figures"))
             assert not (blind / "truth.json").exists()
             t0 = time.perf_counter()
-            res = diagnose(blind / "bridge.toml", blind, figures=folder / "figures")
+            res = diagnose(blind / "bridge.toml", blind, figures=folder / "figures",
+                           idealisation_scale=scale)
             wall = time.perf_counter() - t0
         rep = res.report()
         (folder / "diagnosis.json").write_text(json.dumps(rep, indent=2) + "\n")
         (folder / "diagnosis.txt").write_text(res.text() + "\n")
-        sc = score_case(truth, rep)
+        sc = score_case(truth, rep, rms_max)
         n_runs, n_sens = len(res.runs), len(res.sensors)
         rows.append({"case": c.name, "bridge": c.site, "runs": n_runs, "sensors": n_sens,
                      "truth": label(truth["verdict"], sc["truth_ids"], truth.get("decoy")),
@@ -214,9 +227,15 @@ def main(argv=None):
         "max_heldout_rms_after": max(ho) if ho else None,
         "wall_s": {r["case"]: round(r["wall_s"], 1) for r in rows},
         "wall_s_10_runs_25plus_sensors": {r["case"]: round(r["wall_s"], 1) for r in big},
+        "idealisation_scale": scale if not a.score_only else None,
     }
-    lines += ["", f"right verdict and mechanism set: {n_set}/{n}",
-              f"right verdict, set and parameters (and held-out rms <= 1.3): {n_pass}/{n} "
+    lines += ["", f"idealisation_scale: {scale:g}" + (" (as given; --score-only reads the "
+                                                       "reports as they were made)"
+                                                       if a.score_only else ""),
+              f"right verdict and mechanism set: {n_set}/{n}",
+              "right verdict, set and parameters"
+              + (f" (and held-out rms <= {rms_max:g})" if rms_max is not None else "")
+              + f": {n_pass}/{n} "
               f"= {100 * summary['pass_rate']:.0f} %",
               f"null cases naming a mechanism: {summary['null_cases_naming_a_mechanism']}",
               f"decoys unexplained: {summary['decoys_unexplained']}/{summary['decoys']}",

@@ -14,7 +14,9 @@ sensors:
   fascia girders, the generator's realisation);
 * ``frequency``: every girder line's mass divided by 1.005^2, so that the first frequency is
   0.5 % above the engineer's and nothing else changes (no static effect);
-* ``damping``: the damping ratio 1.5 times the engineer's (2 % -> 3 %).
+* ``damping``: the damping ratio 1.5 times the engineer's (2 % -> 3 %);
+* ``heavy_added_mass``: 35 % of the bridge's mass added (a heavy overlay and utilities; the
+  first frequency 13.5 % low, four frequency-budget SDs).
 """
 from __future__ import annotations
 
@@ -29,7 +31,8 @@ from conftest import generator_module
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "tests" / "data" / "budget_cases"
 RUNS = ((1, 15.0, 1), (2, 35.0, 1), (3, 25.0, 1))
-KINDS = ("null", "added_mass", "frequency", "damping")
+KINDS = ("null", "added_mass", "frequency", "damping", "heavy_added_mass")
+HEAVY_MASS_FRACTION = 0.35    # a heavy overlay and utilities: the first frequency 13.5 % low
 
 
 def site(gen):
@@ -50,10 +53,11 @@ def make(kind, out=OUT, seed=21):
     tr.bridge = refined(tr.bridge)
     params = []
     b = tr.bridge
-    if kind == "added_mass":
+    if kind in ("added_mass", "heavy_added_mass"):
         m = sum(g.mass_kg_m for g in b.girders)
         w = b.girder_y_m[-1] - b.girder_y_m[0]
-        psf = 0.03 * m / (gen.PSF_KG_M2 * w)
+        frac = 0.03 if kind == "added_mass" else HEAVY_MASS_FRACTION
+        psf = frac * m / (gen.PSF_KG_M2 * w)
         p = gen.apply_effect(tr, gen.Effect("added_mass", 0.0, amplitude=psf), psf, 1)
         params.append({"id": "added_mass", "parameters": p})
     elif kind == "frequency":

@@ -5,14 +5,16 @@ another route than the model under test: OpenSees, lumped mass, twice the engine
 along the span, on the 69 ft bridge (three runs, 16 sensors). Each pair is made so that a
 stub fails one of its two tests:
 
-* null (mesh and mass-form gap only) -> ``no_missing_physics``; the same with 3 % of the
-  bridge's mass added -> ``missing_physics`` naming ``added_mass`` (its 3 % lowers the first
-  frequency by 1.4 %; its evidence under the noise + budget covariance stays far above the
-  BIC penalty);
-* a 0.5 % frequency misfit alone (masses / 1.005^2) is seen as a frequency and damping is
-  not tried, while a damping ratio 1.5 times the engineer's names ``damping`` (the identified
-  decay says so); that the 0.5 % case names no mechanism at all is a known failure (xfail,
-  strict: bearing restraint is fitted and keeps its evidence beyond the budget).
+* null (mesh and mass-form gap only) -> ``no_missing_physics``; the same with 35 % of the
+  bridge's mass added (a heavy overlay: the first frequency 14 % low, four SDs of the
+  frequency budget) -> ``missing_physics`` naming ``added_mass``;
+* 3 % of the bridge's mass added (the first frequency 1.5 % low) is fitted to its value and
+  left within the budget, not named: a 1.5 % frequency shift is half an SD of a grillage's
+  mass idealisation (3 % on the first frequency), and nothing else about it differs (no
+  static effect). A stub that names whatever it fits fails here;
+* a 0.5 % frequency misfit alone (masses / 1.005^2) is seen as a frequency and names no
+  mechanism, while a damping ratio 1.5 times the engineer's names ``damping`` (the identified
+  decay says so).
 
 Runtime: one diagnosis per test, about 10-20 s each on one core.
 """
@@ -34,11 +36,11 @@ CASES = ROOT / "tests" / "data" / "budget_cases"
 
 
 @functools.lru_cache(maxsize=None)
-def _diagnosed(kind, tmp_root):
+def _diagnosed(kind, tmp_root, idealisation_scale=1.0):
     src = CASES / kind
-    blind = Path(tmp_root) / kind
+    blind = Path(tmp_root) / f"{kind}_{idealisation_scale:g}"
     shutil.copytree(src, blind, ignore=shutil.ignore_patterns("truth.json"))
-    return diagnose(blind / "bridge.toml", blind)
+    return diagnose(blind / "bridge.toml", blind, idealisation_scale=idealisation_scale)
 
 
 @pytest.fixture(scope="module")
@@ -65,16 +67,17 @@ def test_null_with_mesh_and_mass_form_gap_is_inside_the_budget(root):
         assert not b["before"]["outside"]
 
 
-def test_three_percent_added_mass_is_named(root):
-    """Against the null test: the stub that never names a mechanism fails here. The fitted
-    mass within 10 % of the concealed 5.29 psf (3 % of the bridge's mass) or 2 reported SD."""
-    res = _diagnosed("added_mass", root)
+def test_heavy_added_mass_is_named(root):
+    """Against the null test: the stub that never names a mechanism fails here. 35 % of the
+    bridge's mass added (first frequency 14 % low, four frequency-budget SDs): the fitted
+    mass within 10 % of the concealed value or 2 reported SD."""
+    res = _diagnosed("heavy_added_mass", root)
     rep = res.report()
     assert rep["verdict"] == "missing_physics", res.text()
     assert _ids(res) == ["added_mass"]
     got = rep["mechanisms"][0]
     v, sd = got["parameters"]["added_mass_psf"], got["uncertainty"]["added_mass_psf"]
-    true = 0.03 * sum(g.mass_kg_m for g in res.bridge.girders) / (
+    true = 0.35 * sum(g.mass_kg_m for g in res.bridge.girders) / (
         4.882427636 * (res.bridge.girder_y_m[-1] - res.bridge.girder_y_m[0]))
     assert abs(v - true) <= 0.1 * true or (sd < 0.25 * v and abs(v - true) <= 2 * sd)
     # material beyond the budget (its chi-square under noise + budget exceeds the BIC penalty
@@ -83,21 +86,42 @@ def test_three_percent_added_mass_is_named(root):
     assert eb["material"] and eb["dchi2"] > eb["penalty"]
     assert not any(b["after"]["outside"] for k, b in rep["budget"].items()
                    if k != "first_frequency")
-    # the records' first frequency is identified below the engineer's model by about the
-    # concealed 1.4 % (sqrt(1.03) - 1 = 1.49 %), within 3 identification SDs plus 0.3 %
-    # (the mesh and mass-form gap and the modes' interaction)
+    # the records' first frequency is identified below the engineer's model by what the
+    # concealed mass does to the engineer's model (its first frequency with the true psf
+    # spread as the generator spreads it; 12.8 %, less than a uniform 1 - 1 / sqrt(1.35) =
+    # 13.9 % since the overhangs carry none), within 3 identification SDs plus 0.3 % (the
+    # mesh and mass-form gap and the modes' interaction)
+    from dataclasses import replace as dcr
+
+    from grillage_lib.assembly import assemble
+    from grillage_lib.diagnosis.mechanisms import PSF_KG_M2, _tributary_widths
+    from grillage_lib.modal import solve_modes
+    b = res.bridge
+    heavy = b.replace(girders=tuple(dcr(g, mass_kg_m=g.mass_kg_m + true * PSF_KG_M2 * w)
+                                    for g, w in zip(b.girders, _tributary_widths(b))))
+    expect = (solve_modes(assemble(heavy), 1).frequencies_hz[0]
+              / solve_modes(assemble(b), 1).frequencies_hz[0] - 1)
     rec, bef = rep["modal"]["record"][0], rep["modal"]["before"][0]
     shift = rec["f_hz"] / bef["f_hz"] - 1
     sd = math.hypot(rec["f_sd_hz"], bef["f_sd_hz"]) / bef["f_hz"]
-    assert abs(shift - (1 / math.sqrt(1.03) - 1)) < 3 * sd + 0.003, (shift, sd)
+    assert abs(shift - expect) < 3 * sd + 0.003, (shift, expect, sd)
 
 
-@pytest.mark.xfail(strict=True, reason="known: a 0.5 % frequency misfit alone (masses / "
-                   "1.005^2) is fitted as bearing restraint (43,900 kip in/rad), whose evidence "
-                   "beyond the budget is 284 (penalty 10), 225 of it on the three "
-                   "accelerometers on the span: the budget's rank-one frequency term "
-                   "(g = (t - t_arrival) dP/dt) does not absorb the forced part's phase "
-                   "change; see the diagnosis method page, section 7")
+def test_three_percent_added_mass_is_within_a_real_bridges_budget(root):
+    """The same records with the default allowance: added mass is fitted to its value (10 %)
+    and reported within the budget, not named, and the verdict is ``no_missing_physics``."""
+    res = _diagnosed("added_mass", root)
+    rep = res.report()
+    assert rep["verdict"] == "no_missing_physics", res.text()
+    assert rep["mechanisms"] == []
+    wb = [m for m in rep["within_budget"] if m["id"] == "added_mass"]
+    assert len(wb) == 1, res.text()
+    true = 0.03 * sum(g.mass_kg_m for g in res.bridge.girders) / (
+        4.882427636 * (res.bridge.girder_y_m[-1] - res.bridge.girder_y_m[0]))
+    assert abs(wb[0]["parameters"]["added_mass_psf"] - true) <= 0.1 * true
+    assert not wb[0]["evidence_beyond_budget"]["material"]
+
+
 def test_half_percent_frequency_misfit_names_no_mechanism(root):
     res = _diagnosed("frequency", root)
     rep = res.report()
@@ -155,7 +179,7 @@ def test_report_carries_magnitude_phase_per_sensor_and_run(root):
     """The report's ``magnitude_phase``: one row per sensor and run; on the added-mass case
     the fitted model's phase error on the accelerometers is smaller than the engineer's
     (the mass moves the frequency, hence the phase) and the text report shows the table."""
-    res = _diagnosed("added_mass", root)
+    res = _diagnosed("heavy_added_mass", root)
     rep = res.report()
     rows = rep["magnitude_phase"]
     assert len(rows) == len(res.sensors) * len(res.runs)

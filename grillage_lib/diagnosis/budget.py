@@ -5,17 +5,38 @@ The residual of a record against the model is the noise plus a model-form discre
 (Kennedy and O'Hagan, "Bayesian calibration of computer models", J. R. Statist. Soc. B 63
 (2001) 425-464: calibration with a discrepancy term; Brynjarsdottir and O'Hagan, "Learning
 about physical parameters: the importance of model discrepancy", Inverse Problems 30 (2014)
-114007: without one the parameters come out biased and over-confident). Per sensor ``j`` the
-residual covariance over one run is
+114007: without one the parameters come out biased and over-confident). One error model serves
+both the budget test (:func:`judge`) and a mechanism's evidence (:func:`evidence_beyond_budget`).
+It reads each record in two parts, split at the quasi-static corner ``f_qs = f1 / 2``:
 
-    C_j = sigma_j^2 R_tau + b_j^2 diag(P_j) K_l diag(P_j),   K_l(t, t') = exp(-|t - t'| / l),
+* **the quasi-static waveform** (strains, deflections, tilts: record and model low-passed at
+  ``f_qs``, zero phase), with the covariance per sensor ``j``
 
-``sigma_j`` the pre-arrival noise SD (``R_tau`` its autocorrelation, integrated time ``tau``
-samples), ``P_j(t)`` the model's prediction, ``b_j`` the sensor's relative budget and ``l``
-the discrepancy's correlation length: a model-form error moves a whole influence line or a
-whole modal response together, so it is coherent over that time (``l = t_cross / 2`` for
-strains and deflections: a stiffness idealisation scales the influence line of the crossing;
-``l = 1 / f1`` for accelerations: a modal idealisation is coherent over about a period).
+      C_j = sigma_j^2 R_tau  +  b_j^2 diag(S_r) K_l diag(S_r)  (each run r)
+                             +  b_j^2 P P^T                     (all runs together),
+
+  ``sigma_j`` the pre-arrival noise SD (``R_tau`` its autocorrelation, integrated time ``tau``
+  samples), ``b_j`` the sensor's relative budget, ``K_l(t, t') = exp(-|t - t'| / l)`` with
+  ``l = t_cross / 2`` (an idealisation moves a whole influence line together). The budget
+  applies twice: once as a scale of the sensor's own response common to every run (a girder's
+  section and share idealised once for the whole test), once per crossing, scaled by ``S_r(t)``,
+  the largest quasi-static response of the sensor's cross-section (:func:`sections`: a
+  grillage's load distribution is idealised for the section as a whole, so a fascia girder
+  under a far lane, whose own share is small, errs by a fraction of the largest share);
+* **the dynamic band** (every sensor between ``f_qs`` and ``BAND_TOP`` times the model's third
+  frequency: the modes a grillage is trusted for; above them the records hold local deck and
+  higher-mode response no grillage idealises): not its waveform, whose phase drifts by a cycle
+  over a crossing for a frequency a few per cent off, but its mean energy on the span in each
+  run, a datum with the noise's variance and an amplitude budget (:attr:`Budget.dynamic`, the
+  accelerations' allowance). Two nuisances are shared by these data: each sensor's amplitude
+  (one per sensor, common to its runs, SD the same budget) and the frequency (one for the whole
+  test, SD the frequency budget ``b_f``; it moves every energy by its secant,
+  :func:`energy_frequency_secant`, and the model's first frequency by ``b_f``);
+* **the first frequency** identified from the free vibration (:mod:`.modal_id`), a datum with
+  its identification SD, sharing the frequency nuisance (:func:`frequency_datum`).
+
+A frequency misfit is thus handled exactly, on every sensor, with one value for all runs, as an
+idealisation is; damping is left to the modal data (the decay).
 
 **The budget** ``b_j`` is the sum of two parts (each a relative SD of the signal):
 
@@ -33,26 +54,18 @@ strains and deflections: a stiffness idealisation scales the influence line of t
   loads on highway bridges*, NCHRP 12-26 final report 1991; P. J. Barr, M. O. Eberhard and
   J. F. Stanton, J. Bridge Eng. 6 (2001) 298-306; W. Chung and E. D. Sotelino, Engineering
   Structures 28 (2006) 63-71). The constants are the low end of those ranges (the allowance
-  is a standard deviation, not a bound: the test below rejects at about three of it), fixed
-  before any independent case was scored and never tuned on a case's score.
+  is a standard deviation, not a bound), fixed before any independent case was scored and
+  never tuned on a case's score. ``diagnose(..., idealisation_scale=s)`` multiplies them (0:
+  records of the same idealisation, where only the discretisation part is left).
 
 **The test** (error-domain falsification with thresholds from model and measurement
 uncertainty together: J.-A. Goulet and I. F. C. Smith, "Structural identification with
 systematic errors and unknown uncertainty dependencies", Computers and Structures 128 (2013)
-251-258): per sensor the noise-normalised sum of squares ``Q_j = sum r^2 / sigma_j^2`` over
-the fit windows is compared with its distribution under ``C_j`` by its first two moments,
-
-    E Q = N + A,  Var Q = 2 N tau + 4 tau A + 2 sum_{t,t'} a_t a_t' K_l(t, t')^2,
-    a_t = b_j^2 P_j(t)^2 / sigma_j^2,   A = sum a_t,
-
-matched to a scaled chi-square ``g chi2_h`` (Satterthwaite), at a family error rate
-``ALPHA_FAMILY`` Bonferroni-split over the sensors. A sensor is *outside the budget* when its
-``Q`` is significant there. The accelerations' free vibration is left to the modal data
-(:mod:`.modal_id`): a frequency inside its budget drifts out of phase over many cycles and
-would otherwise count as a time-domain misfit. On the span, the accelerations' covariance holds
-the frequency budget as well: a rank-one term ``b_f^2 g g^T`` with ``g = (t - t_arrival)
-dP/dt`` (a frequency error ``e`` runs the dynamic history ``e`` faster), so that a frequency
-misfit inside its budget is not taken for missing physics.
+251-258): per sensor the quasi-static residual's noise-normalised sum of squares plus the
+dynamic data's quadratic form (chi-square with one degree per run) is compared with its
+distribution under the covariance above by its first two moments, matched to a scaled
+chi-square (Satterthwaite), at a family error rate ``ALPHA_FAMILY`` Bonferroni-split over the
+sensors. A sensor is *outside the budget* when its ``Q`` is significant there.
 """
 from __future__ import annotations
 
@@ -62,11 +75,15 @@ import math
 import numpy as np
 from scipy import stats
 
+from .locate import lowpass
+
 #: relative idealisation allowance per sensor kind (SD of the discrepancy / signal) and on the
 #: first frequency (see the module docstring for the sources)
 IDEALISATION = {"strain": 0.05, "disp": 0.05, "tilt": 0.05, "accel": 0.10}
 IDEALISATION_FREQUENCY = 0.03
 ALPHA_FAMILY = 1e-3          # family error rate of the budget test (as the noise F-tests)
+BAND_TOP = 1.25              # the dynamic band ends 25 % above the model's third frequency
+SECTION_DX = 0.10            # sensors within a tenth of the span along it share a section
 
 SOURCES = {
     "idealisation": "grillage idealisation of a slab-on-girder bridge: strains and deflections "
@@ -86,6 +103,17 @@ class Budget:
     f_discretisation: float
     f_idealisation: float = IDEALISATION_FREQUENCY
     wall_s: float = 0.0
+    dynamic_idealisation: float = IDEALISATION["accel"]
+    band_hz: tuple = (float("nan"), float("nan"))   # the quasi-static corner; the dynamic
+                                                    # band's top (module docstring)
+    band_noise: np.ndarray = None   # per sensor: the noise variance's share in the band
+    section: list = None            # per sensor: the sensors of its cross-section (sections)
+
+    @property
+    def dynamic(self) -> np.ndarray:
+        """Per sensor: the relative budget of the dynamic part's amplitude (every sensor's
+        response above the quasi-static corner is modal, idealised as an accelerometer's)."""
+        return self.discretisation + self.dynamic_idealisation
 
     @property
     def relative(self) -> np.ndarray:
@@ -144,8 +172,51 @@ def measure(prob, base, runs, fw, scale=1.0):
         disc = np.maximum(disc, np.sqrt(num / np.maximum(den, 1e-300)))
         df = max(df, abs(fw.first_frequency(bb, st.bkey) / f0 - 1.0))
     ideal = np.array([IDEALISATION.get(s.kind, IDEALISATION["strain"]) for s in sensors]) * scale
+    band = dynamic_band(fw, b, base.bkey)
     return Budget(sensors, disc, ideal, df, IDEALISATION_FREQUENCY * scale,
-                  wall_s=time.perf_counter() - t0)
+                  wall_s=time.perf_counter() - t0,
+                  dynamic_idealisation=IDEALISATION["accel"] * scale, band_hz=band,
+                  band_noise=band_noise_fraction(runs, band),
+                  section=sections(sensors, b.span_m))
+
+
+def dynamic_band(fw, bridge, bkey):
+    """The band the error model compares the dynamic response in: from the quasi-static
+    corner ``f1 / 2`` to ``BAND_TOP x f3`` of the engineer's model (the modes a grillage is
+    trusted for; the idealisation allowance's sources compare the first few modes), at most
+    the forward model's top frequency."""
+    from ..modal import solve_modes
+    e = fw.entry(bridge, bkey)
+    f = np.asarray(solve_modes(e.model, 3).frequencies_hz, float)
+    return 0.5 * float(f[0]), float(min(BAND_TOP * f[-1], fw.f_hi))
+
+
+def band_noise_fraction(runs, band) -> np.ndarray:
+    """Per sensor, the share of the noise variance in the dynamic band (the zero-phase
+    low-passes at its ends subtracted): Welch spectrum of the pre-arrival records weighted
+    by the band's squared gain."""
+    import scipy.signal as ss
+    ns = runs[0].Y.shape[1]
+    out = np.zeros(ns)
+    for j in range(ns):
+        num = den = 0.0
+        for r in runs:
+            x = r.Y[:r.pre_n, j] - r.zero[j]
+            x = x[np.isfinite(x)]
+            if len(x) < 32:
+                continue
+            f, p = ss.welch(x, fs=r.fs, nperseg=min(len(x), 256), detrend=False)
+            g = []
+            for fc in band:
+                if fc >= 0.5 * r.fs:
+                    g.append(np.ones_like(f))
+                    continue
+                sos = ss.butter(4, fc, fs=r.fs, output="sos")
+                g.append(np.abs(ss.sosfreqz(sos, worN=f, fs=r.fs)[1]) ** 2)
+            num += float(np.sum(p * (g[1] - g[0]) ** 2)) * len(x)
+            den += float(np.sum(p)) * len(x)
+        out[j] = num / den if den > 0 else 2 * (band[1] - band[0]) / runs[0].fs
+    return np.clip(out, 1e-4, 1.0)
 
 
 def _kernel_sum(a, dt, ell):
@@ -157,59 +228,171 @@ def _kernel_sum(a, dt, ell):
     return float(a @ np.convolve(a, k, mode="full")[m:m + n])
 
 
-def judge(prob, runs, preds, budget, f1_hz, alpha=ALPHA_FAMILY):
+def _split(prob, r, P, R, j, kind, band):
+    """One sensor in one run, as the error model reads it (module docstring): the
+    quasi-static waveform (``P`` and the residual ``R`` low-passed at ``band[0]``, on the fit
+    window; none for an accelerometer) and the dynamic band's mean energy on the span (the
+    part between ``band[0]`` and ``band[1]``) of the record, of the model whose residual
+    ``R`` is (the record less ``R``) and of ``P`` (around which the covariance is built)."""
+    f_qs, f_hi = band
+    t = r.t[r.fit0:]
+    m = np.isfinite(R)
+    on_span = m & (t <= r.arrival + r.t_cross)
+    Y = np.where(m, r.Y[r.fit0:, j] - r.zero[j], 0.0)
+    if kind == "accel":
+        Pl = Rl = None
+    else:
+        Pl = lowpass(P, f_qs, r.fs)
+        Rl = np.where(m, lowpass(np.where(m, R, 0.0), f_qs, r.fs), 0.0)
+    n = int(on_span.sum())
+    if not n:
+        return m, Pl, Rl, 0, float("nan"), float("nan"), float("nan")
+
+    def energy(x):
+        return float(np.mean((lowpass(x, f_hi, r.fs) - lowpass(x, f_qs, r.fs))[on_span] ** 2))
+
+    return (m, Pl, Rl, n, energy(Y), energy(Y - np.where(m, R, 0.0)), energy(P))
+
+
+def sections(sensors, span_m, dx=None):
+    """Per sensor, the sensors of its cross-section: the same kind (not an accelerometer),
+    within ``SECTION_DX`` of the span along it and 5 cm in height. A grillage's load
+    distribution is idealised for the section as a whole: a girder's share of the section's
+    load effect errs by a fraction of the largest share, not of its own (a fascia girder
+    under a far lane carries a small share whose error is not small beside it)."""
+    dx = SECTION_DX * span_m if dx is None else dx
+    out = []
+    for s in sensors:
+        if s.kind == "accel":
+            out.append(np.array([], int))
+            continue
+        out.append(np.array([k for k, t in enumerate(sensors) if t.kind == s.kind
+                             and abs(t.x_m - s.x_m) <= dx and abs(t.z_m - s.z_m) <= 0.05], int))
+    return out
+
+
+def section_scale(P, budget, fs):
+    """Per sample and sensor, the scale of the per-crossing discrepancy: the largest
+    quasi-static response of the sensor's cross-section (:func:`sections`)."""
+    Pf = np.where(np.isfinite(P), P, 0.0)
+    A = np.abs(lowpass(Pf, budget.band_hz[0], fs))
+    out = A.copy()
+    for j, sec in enumerate(budget.section or []):
+        if len(sec):
+            out[:, j] = A[:, sec].max(axis=1)
+    return out
+
+
+def _energy_term(prob, j, n, e_rec, e_mod, b_dyn, s2, e_cov=None):
+    """The dynamic band's mean energy on the span as a datum: its residual ``E_rec - sigma_d^2
+    - E_model`` (the noise's share ``s2 = sigma_d^2`` in the band removed from the record's)
+    and its variance (around the model ``e_cov``, ``e_mod`` by default): the noise's, ``4 E
+    sigma_d^2 tau / n + 2 sigma_d^4 tau / n``, plus the budget's (an amplitude error ``b_dyn``
+    is an energy error ``2 b_dyn E``). The frequency budget's share is a nuisance common to
+    every datum (:func:`_shared`). Returns None without enough samples."""
+    tau = max(float(prob.noise.tau[j]), 1.0)
+    if n < 5 or not np.isfinite(e_rec):
+        return None
+    ec = e_mod if e_cov is None else e_cov
+    var = (4 * ec * s2 * tau + 2 * s2 ** 2 * tau) / n + (2 * b_dyn * ec) ** 2
+    return e_rec - s2 - e_mod, max(var, 1e-300)
+
+
+def _shared(data, n_sensors):
+    """``d^T (diag(v) + G G^T)^-1 d`` (Woodbury) for the dynamic data ``data`` = [(d, v, g,
+    j, h)]: independent residuals ``d`` with variances ``v``, and nuisances of unit SD shared
+    by many of them: the frequency (one for all; it moves datum ``i`` by ``g_i``) and each
+    sensor's dynamic amplitude (one per sensor ``j``, common to its runs; ``h_i``)."""
+    if not data:
+        return 0.0
+    d, v, g, j, h = (np.array(c) for c in zip(*data))
+    d, v, g, h = (np.asarray(a, float) for a in (d, v, g, h))
+    G = np.zeros((len(d), 1 + n_sensors))
+    G[:, 0] = g
+    G[np.arange(len(d)), 1 + j.astype(int)] = h
+    G = G[:, np.any(G != 0, axis=0)]
+    Vd = d / v
+    u = G.T @ Vd
+    M = np.eye(G.shape[1]) + G.T @ (G / v[:, None])
+    return float(d @ Vd - u @ np.linalg.solve(M, u))
+
+
+def judge(prob, runs, preds, budget, f1_hz, alpha=ALPHA_FAMILY, e_g=None):
     """The budget test per sensor over ``runs``: ``{sensor id: {"Q", "expected", "p",
-    "outside", "excess"}}`` where ``excess`` is the residual's relative size beyond the noise,
-    ``sqrt(max(Q - N, 0) / sum P^2 / sigma^2)`` (to read against ``budget.relative``)."""
+    "outside", "excess"}}``. ``Q`` is the quasi-static residual's noise-normalised sum of
+    squares plus one chi-square(1) per run for the dynamic part's energy
+    (:func:`_energy_term`); its first two moments under noise plus the budget's discrepancy
+    (module docstring) are matched to a scaled chi-square. ``excess`` is the quasi-static
+    residual's relative size beyond the noise, ``sqrt(max(Q_qs - E_noise, 0) / sum P^2 /
+    sigma^2 tau)`` (to read against ``budget.relative``); for an accelerometer the RMS of the
+    runs' relative energy misfits, halved (an amplitude's)."""
     sensors = prob.ctx.sensors
     ns = len(sensors)
     sig = prob.noise.sigma
     tau = np.maximum(prob.noise.tau, 1.0)
     b = budget.relative
+    band = budget.band_hz
+    f_qs = band[0]
     Q = np.zeros(ns)
-    N = np.zeros(ns)
-    A = np.zeros(ns)
+    Qq = np.zeros(ns)
+    E = np.zeros(ns)
+    En = np.zeros(ns)
     V = np.zeros(ns)
     S = np.zeros(ns)
+    As = np.zeros(ns)
+    dyn = [[] for _ in range(ns)]
+    dvg = [[] for _ in range(ns)]
     for r in runs:
         P = preds[r.id][r.fit0:]
         R = r.Y[r.fit0:] - r.zero[None, :] - P
-        t = r.t[r.fit0:]
         dt = 1.0 / r.fs
-        on_span = t <= r.arrival + r.t_cross
+        Ssec = section_scale(P, budget, r.fs)
         for j, s in enumerate(sensors):
-            m = np.isfinite(R[:, j])
-            if s.kind == "accel":
-                m &= on_span            # the free vibration is the modal data's
-            if m.sum() < 5:
+            Pj = np.where(np.isfinite(P[:, j]), P[:, j], 0.0)
+            m, Pl, Rl, n, e_rec, e_mod, _ = _split(prob, r, Pj, R[:, j], j, s.kind, band)
+            dv = _energy_term(prob, j, n, e_rec, e_mod, budget.dynamic[j],
+                              sig[j] ** 2 * budget.band_noise[j])
+            if dv is not None:
+                dvg[j].append((dv[0], dv[1], 0.0 if e_g is None else e_g[r.id][j], j,
+                               2 * budget.dynamic[j] * max(e_mod, 0.0)))
+                E[j] += 1
+                V[j] += 2
+            if dv is not None and e_mod > 0:
+                dyn[j].append((e_rec - sig[j] ** 2 * budget.band_noise[j]) / e_mod - 1)
+            if Pl is None or m.sum() < 5:
                 continue
-            ell = (1.0 / f1_hz) if s.kind == "accel" else max(0.5 * r.t_cross, 2 * dt)
-            a = np.where(m, (b[j] * P[:, j] / sig[j]) ** 2, 0.0)
-            n = float(m.sum())
-            Q[j] += float(np.sum(R[m, j] ** 2) / sig[j] ** 2)
-            N[j] += n
-            A[j] += float(a.sum())
-            V[j] += 2 * n * tau[j] + 4 * tau[j] * float(a.sum()) + 2 * _kernel_sum(a, dt, ell)
-            if s.kind == "accel":
-                # the frequency budget's rank-one term (see _quad_form): one chi-square(1)
-                g = frequency_sensitivity(t - r.arrival, np.where(np.isfinite(P[:, j]),
-                                                                  P[:, j], 0.0), dt)
-                af = float(np.sum(np.where(m, g, 0.0) ** 2)) * budget.frequency ** 2 / sig[j] ** 2
-                A[j] += af
-                V[j] += 2 * af ** 2 + 4 * tau[j] * af
-            S[j] += float(np.sum(P[m, j] ** 2) / sig[j] ** 2)
+            w = 1.0 / (sig[j] ** 2 * tau[j])
+            c = float(prob.noise.qs_fraction[j]) / tau[j]
+            N = float(m.sum())
+            k_ind = max(N * 2 * f_qs * dt, 1.0)        # independent samples below f_qs
+            ell = max(0.5 * r.t_cross, 2 * dt)
+            a = np.where(m, (b[j] * Ssec[:, j]) ** 2 * w, 0.0)
+            A = float(a.sum())
+            q_qs = float(np.sum(Rl[m] ** 2) * w)
+            Q[j] += q_qs
+            Qq[j] += q_qs
+            En[j] += c * N
+            E[j] += c * N + A
+            V[j] += 2 * (c * N) ** 2 / k_ind + 4 * A * c * N / k_ind + 2 * _kernel_sum(a, dt, ell)
+            As[j] += float(np.sum(np.where(m, (b[j] * Pl) ** 2 * w, 0.0)))  # the shared scale
+            S[j] += float(np.sum(Pl[m] ** 2) * w)
     out = {}
     for j, s in enumerate(sensors):
-        if N[j] <= 0:
+        Q[j] += _shared(dvg[j], ns)
+        if E[j] <= 0:
             continue
-        E = N[j] + A[j]
-        g = V[j] / (2 * E)
-        h = 2 * E ** 2 / V[j]
+        EE = E[j] + As[j]
+        VV = V[j] + 2 * As[j] ** 2 + 4 * As[j] * (En[j] / max(len(runs), 1))
+        g = VV / (2 * EE)
+        h = 2 * EE ** 2 / VV
         p = float(stats.chi2.sf(Q[j] / g, h))
-        out[s.id] = {"Q": float(Q[j]), "expected": float(E), "p": p,
-                     "outside": bool(p < alpha / ns),
-                     "excess": float(math.sqrt(max(Q[j] - N[j], 0.0) / max(S[j], 1e-300))),
-                     "budget": float(b[j])}
+        if s.kind == "accel":
+            ex = 0.5 * math.sqrt(float(np.mean(np.square(dyn[j])))) if dyn[j] else 0.0
+        else:
+            ex = math.sqrt(max(Qq[j] - En[j], 0.0) / max(S[j], 1e-300))
+        out[s.id] = {"Q": float(Q[j]), "expected": float(EE), "p": p,
+                     "outside": bool(p < alpha / ns), "excess": float(ex),
+                     "budget": float(b[j] if s.kind != "accel" else budget.dynamic[j])}
     return out
 
 
@@ -243,69 +426,186 @@ def _ou_precision_banded(n, rho):
     return ab
 
 
-def _quad_form(prob, runs, preds, resid, budget, f1_hz):
-    """``sum_j r_j^T C_j^-1 r_j`` over sensors and runs, ``C_j`` the noise plus the budget's
-    discrepancy around ``preds`` (module docstring), by the Woodbury identity with the
-    exponential kernel's tridiagonal inverse (O(n) per sensor and run):
+def _quad_form(prob, runs, preds, resid, budget, f1_hz, parts=None, e_g=None, freq=None,
+               damp=None):
+    """``sum_j q_j`` over sensors, the residual's quadratic form under noise plus the
+    budget's discrepancy around ``preds`` (module docstring): per sensor,
 
-        r^T C^-1 r = r^T W r - u^T (K^-1 + D W D)^-1 u,   u = D W r,   D = diag(b P),
+    * the quasi-static waveform of every run (strains, deflections, tilts), by the Woodbury
+      identity with the exponential kernel's tridiagonal inverse (O(n) per sensor and run),
 
-    ``W`` the noise's precision (``1 / (sigma^2 tau)``, zero where a sample is missing and on
-    the accelerations' free vibration, which the modal data carry)."""
+          r^T A^-1 r = r^T W r - u^T (K^-1 + D W D)^-1 u,   u = D W r,   D = diag(b P),
+
+      ``W`` the noise's precision (``1 / (sigma^2 tau)``, zero where a sample is missing),
+      and then the scale common to every run, a rank-one term ``b^2 P P^T`` over the runs
+      together (Sherman-Morrison): ``q = sum r^T A^-1 r - (sum P^T A^-1 r)^2 / (1 / b^2 +
+      sum P^T A^-1 P)``;
+    * the dynamic band's energy on the span in every run (:func:`_energy_term`), with the
+      first frequency ``freq`` (:func:`frequency_datum`), under their shared nuisances
+      (:func:`_shared`);
+    * the first mode's damping ratio ``damp`` (:func:`damping_datum`)."""
     from scipy.linalg import solveh_banded
     sensors = prob.ctx.sensors
     sig = prob.noise.sigma
     tau = np.maximum(prob.noise.tau, 1.0)
     b = budget.relative
+    band = budget.band_hz
     total = 0.0
+    shared = {}
+    dvg = []
     for r in runs:
         P = preds[r.id][r.fit0:]
         R = resid[r.id][r.fit0:]
-        t = r.t[r.fit0:]
         dt = 1.0 / r.fs
-        on_span = t <= r.arrival + r.t_cross
+        Ssec = section_scale(P, budget, r.fs)
         for j, s in enumerate(sensors):
-            m = np.isfinite(R[:, j]) & (on_span if s.kind == "accel" else True)
-            if m.sum() < 5:
+            Pj = np.where(np.isfinite(P[:, j]), P[:, j], 0.0)
+            m, Pl, Rl, n, e_rec, e_mod, e_cov = _split(prob, r, Pj, R[:, j], j, s.kind, band)
+            dv = _energy_term(prob, j, n, e_rec, e_mod, budget.dynamic[j],
+                              sig[j] ** 2 * budget.band_noise[j], e_cov)
+            if dv is not None:
+                dvg.append((dv[0], dv[1], 0.0 if e_g is None else e_g[r.id][j], j,
+                            2 * budget.dynamic[j] * max(e_cov, 0.0)))
+                if parts is not None:
+                    parts[(s.id, "dynamic")] = (parts.get((s.id, "dynamic"), 0.0)
+                                                + dv[0] ** 2 / dv[1])
+            if Pl is None or m.sum() < 5:
                 continue
-            ell = (1.0 / f1_hz) if s.kind == "accel" else max(0.5 * r.t_cross, 2 * dt)
+            ell = max(0.5 * r.t_cross, 2 * dt)
             w = np.where(m, 1.0 / (sig[j] ** 2 * tau[j]), 0.0)
-            d = np.where(m, R[:, j], 0.0)
-            Dg = b[j] * P[:, j]
-            ab = _ou_precision_banded(len(d), math.exp(-dt / ell))
+            Dg = b[j] * Ssec[:, j]
+            ab = _ou_precision_banded(len(Rl), math.exp(-dt / ell))
             ab[1] += Dg * Dg * w
 
             def ainv(v):
                 u = Dg * w * v
                 return w * v - w * Dg * solveh_banded(ab, u)
 
-            Ad = ainv(d)
-            q = float(d @ Ad)
-            if s.kind == "accel":
-                # the frequency budget: a relative frequency error e moves an acceleration
-                # history by e g(t), g = (t - t_arrival) dP/dt (its phase drifts with time):
-                # a rank-one term budget.frequency^2 g g^T (Sherman-Morrison)
-                g = np.where(m, frequency_sensitivity(t - r.arrival, P[:, j], dt), 0.0)
-                Ag = ainv(g)
-                q -= float(g @ Ad) ** 2 / (1.0 / budget.frequency ** 2 + float(g @ Ag))
-            total += q
-    return total
+            Ad = ainv(Rl)
+            total += float(Rl @ Ad)
+            if parts is not None:
+                parts[(s.id, "quasi_static")] = (parts.get((s.id, "quasi_static"), 0.0)
+                                                 + float(Rl @ Ad))
+            Pm = np.where(m, Pl, 0.0)
+            acc = shared.setdefault(j, [0.0, 0.0])
+            acc[0] += float(Pm @ Ad)
+            acc[1] += float(Pm @ ainv(Pm))
+    for j, (pr, pp) in shared.items():
+        if b[j] > 0:
+            total -= pr ** 2 / (1.0 / b[j] ** 2 + pp)
+            if parts is not None:
+                parts[(sensors[j].id, "quasi_static")] -= pr ** 2 / (1.0 / b[j] ** 2 + pp)
+    # the dynamic data and the first frequency share one frequency nuisance (the frequency
+    # budget, one SD of which moves the model's first frequency by budget.frequency and the
+    # energies by the secants e_g)
+    if freq is not None:
+        dvg.append((freq[0], freq[1], budget.frequency, 0, 0.0))
+    q_dyn = _shared(dvg, len(sensors))
+    if damp is not None:
+        q_dyn += damp[0] ** 2 / damp[1]
+    if parts is not None:
+        parts[("frequency", "shared")] = q_dyn - sum(
+            v for k, v in parts.items() if k[1] == "dynamic") - (
+            freq[0] ** 2 / freq[1] if freq is not None else 0.0)
+    return total + q_dyn
 
 
-def frequency_sensitivity(t_rel, P, dt):
-    """``g = d P / d ln f`` of a history whose response scales in time with the frequency:
-    ``g(t) = t_rel dP/dt`` (a frequency 1 % high runs the history 1 % faster)."""
-    return np.maximum(t_rel, 0.0) * np.gradient(P, dt)
+def mass_scaled(bridge, ln_kappa):
+    """The bridge with every line's mass (and its torsional and steel parts) times
+    ``exp(ln_kappa)``: every natural frequency moves by ``exp(-ln_kappa / 2)``, the static
+    response not at all."""
+    k = math.exp(float(ln_kappa))
+    return bridge.replace(girders=tuple(
+        dataclasses.replace(g, mass_kg_m=g.mass_kg_m * k, polar_mass_kg_m=g.polar_mass_kg_m * k,
+                            steel_mass_kg_m=g.steel_mass_kg_m * k) for g in bridge.girders))
 
 
-def evidence_beyond_budget(prob, runs, preds, preds_without, budget, f1_hz):
-    """The chi-square a mechanism buys when the residual's covariance holds the budget's
-    discrepancy as well as the noise: ``r0^T C^-1 r0 - r^T C^-1 r`` with ``r`` the residual
-    of the model with it (``preds``) and ``r0`` without it (``preds_without``), ``C`` around
-    ``preds`` (:func:`_quad_form`). A mechanism that only scales the prediction within the
-    budget is largely absorbed by the discrepancy (a grillage's idealisation does that); one
+def energy_frequency_secant(prob, runs, preds_at, budget, f1_hz):
+    """Per run and sensor, how far the dynamic band's energy on the span moves when every
+    frequency moves by one frequency-budget SD: ``(E(f (1 + b_f)) - E(f (1 - b_f))) / 2``,
+    ``preds_at(u)`` the predictions with the bridge's mass scaled by ``exp(u)``
+    (:func:`mass_scaled`; ``u = -2 ln(1 + b_f)`` raises the frequencies by ``b_f``). A secant,
+    not a derivative: near a resonance of the axle spacing the energy is far from linear in
+    the frequency."""
+    bf = min(float(budget.frequency), 0.5)
+    hi, lo = preds_at(-2 * math.log1p(bf)), preds_at(-2 * math.log1p(-bf))
+    band = budget.band_hz
+    out = {}
+    for r in runs:
+        e = np.zeros(len(prob.ctx.sensors))
+        for j, s in enumerate(prob.ctx.sensors):
+            ee = []
+            for pp in (hi, lo):
+                P = np.where(np.isfinite(pp[r.id][r.fit0:, j]), pp[r.id][r.fit0:, j], 0.0)
+                R = r.Y[r.fit0:, j] - r.zero[j] - P
+                ee.append(_split(prob, r, P, R, j, s.kind, band)[6])
+            e[j] = 0.5 * (ee[0] - ee[1]) if all(np.isfinite(ee)) else 0.0
+        out[r.id] = e
+    return out
+
+
+def frequency_datum(f_model_hz, f_base_hz, modal_record, modal_base):
+    """The first frequency as a datum: ``(f_rec - f_m) / f_rec`` and its variance (both
+    identification SDs, relative), ``f_m`` the model's first frequency read through the
+    identification (``f_model_hz / f_base_hz`` times the frequency identified from the
+    engineer's model's predictions, so that the identification's own bias cancels). The
+    frequency budget is the nuisance it shares with the dynamic data (:func:`_quad_form`).
+    None when either is missing."""
+    if not modal_record or not modal_base:
+        return None
+    fr, fb = modal_record.get("f_hz"), modal_base.get("f_hz")
+    if fr is None or fb is None or not (np.isfinite(fr) and np.isfinite(fb)):
+        return None
+    var = ((modal_record.get("f_sd_hz") or 0.0) ** 2
+           + (modal_base.get("f_sd_hz") or 0.0) ** 2) / fr ** 2
+    fm = fb * f_model_hz / f_base_hz
+    return (fr - fm) / fr, max(var, 1e-12)
+
+
+def damping_datum(zeta_model, zeta_base, modal_record, modal_base):
+    """The first mode's damping ratio as a datum: ``zeta_rec - zeta_m`` and its variance (both
+    identification SDs), ``zeta_m`` the model's ratio read through the identification
+    (``zeta_model / zeta_base`` times the ratio identified from the engineer's model's
+    predictions: a short window biases a decay's estimate the same way for both). The damping
+    ratio is the engineer's input, not a grillage idealisation: no budget of its own. None
+    when either is missing."""
+    if not modal_record or not modal_base or not zeta_base:
+        return None
+    zr, zb = modal_record.get("zeta"), modal_base.get("zeta")
+    if zr is None or zb is None or not (np.isfinite(zr) and np.isfinite(zb)):
+        return None
+    var = (modal_record.get("zeta_sd") or 0.0) ** 2 + (modal_base.get("zeta_sd") or 0.0) ** 2
+    return zr - zb * zeta_model / zeta_base, max(var, 1e-12)
+
+
+def first_mode_damping(bridge) -> float:
+    """The first mode's damping ratio under the bridge's damping model."""
+    d = bridge.damping
+    if d.model in ("modal", "stiffness") or d.ratio == 0 or 1 in tuple(d.modes):
+        return float(d.ratio)
+    from ..assembly import assemble
+    from ..modal import modal_damping_ratios, solve_modes
+    m = solve_modes(assemble(bridge), max(d.modes))
+    return float(modal_damping_ratios(d, 2 * np.pi * np.asarray(m.frequencies_hz))[0])
+
+
+def evidence_beyond_budget(prob, runs, preds, preds_without, budget, f1_hz, freq=(None, None),
+                           e_g=None, damp=(None, None)):
+    """The chi-square a mechanism buys under the error model (module docstring): the
+    quadratic form of the residual without it less that with it, both with the covariance
+    around the model with it (``preds``), the first frequency a datum of each
+    (``freq`` = (with, without), :func:`frequency_datum`), its damping ratio too (``damp``,
+    :func:`damping_datum`) and ``e_g`` the dynamic energies' frequency secants
+    (:func:`energy_frequency_secant`).
+
+    A mechanism that only scales the quasi-static response within the budget is largely
+    absorbed by the discrepancy (a grillage's idealisation does that); one that only moves the
+    frequencies or the dynamic amplitude within their budgets buys little (added mass within
+    about twice the frequency budget cannot be told from a grillage's mass idealisation); one
     whose effect has a shape of its own keeps its evidence."""
     def resid(pp):
         return {r.id: r.Y - r.zero[None, :] - pp[r.id] for r in runs}
-    return (_quad_form(prob, runs, preds, resid(preds_without), budget, f1_hz)
-            - _quad_form(prob, runs, preds, resid(preds), budget, f1_hz))
+    return (_quad_form(prob, runs, preds, resid(preds_without), budget, f1_hz, e_g=e_g,
+                       freq=freq[1], damp=damp[1])
+            - _quad_form(prob, runs, preds, resid(preds), budget, f1_hz, e_g=e_g, freq=freq[0],
+                         damp=damp[0]))

@@ -20,6 +20,10 @@ def add_parser(subparsers, common):
     sp.add_argument("--figures", default=None, help="write the figures to this folder")
     sp.add_argument("--heldout", default=None,
                     help="comma-separated run ids kept out of every fit (default: every third run)")
+    sp.add_argument("--idealisation-scale", type=float, default=1.0,
+                    help="multiply the model-form budget's idealisation allowance (default 1, "
+                         "for a grillage of a real bridge; 0 leaves only the measured "
+                         "discretisation part, for records of the same idealisation)")
     sp.add_argument("--verbose", action="store_true", help="print progress")
     common(sp)
     sp.set_defaults(func=cmd_diagnose)
@@ -31,7 +35,8 @@ def cmd_diagnose(args):
 
     held = [h.strip() for h in args.heldout.split(",")] if getattr(args, "heldout", None) else None
     res = diagnose(args.bridge, args.recordings, heldout=held, report=args.report,
-                   figures=args.figures, verbose=getattr(args, "verbose", False))
+                   figures=args.figures, verbose=getattr(args, "verbose", False),
+                   idealisation_scale=getattr(args, "idealisation_scale", 1.0))
     if getattr(args, "json", False):
         print(json.dumps(res.report(), indent=2))
     else:

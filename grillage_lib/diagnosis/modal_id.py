@@ -137,3 +137,22 @@ def damping_says_so(modal, z=3.0, materiality=0.10):
     d = rec["zeta"] - bef["zeta"]
     sd = math.hypot(rec["zeta_sd"], bef["zeta_sd"])
     return abs(d) > z * sd and abs(d) > materiality * bef["zeta"]
+
+
+def added_mass_from_frequency(modal, bridge, z=3.0):
+    """The added mass (psf over the deck between the fascia girders, as the ``added_mass``
+    mechanism spreads it) that lowers the engineer's model's first frequency to the records':
+    ``f ~ 1 / sqrt(m)``, so ``m_added / m = (f_model / f_record)^2 - 1`` of the mass per
+    length the lines carry. None unless the records' frequency is below the model's by more
+    than ``z`` combined identification SDs."""
+    from ..units import PSF_MASS
+    rec, bef = (modal.get("record") or [None])[0], (modal.get("before") or [None])[0]
+    if not rec or not bef:
+        return None
+    fr, fm = rec["f_hz"], bef["f_hz"]
+    sd = math.hypot(rec.get("f_sd_hz", 0.0) or 0.0, bef.get("f_sd_hz", 0.0) or 0.0)
+    if not (np.isfinite(fr) and np.isfinite(fm)) or fm - fr <= z * sd:
+        return None
+    width = float(bridge.girder_y_m[-1] - bridge.girder_y_m[0])
+    m = sum(g.mass_kg_m for g in bridge.girders)
+    return m * ((fm / fr) ** 2 - 1.0) / (PSF_MASS * width)

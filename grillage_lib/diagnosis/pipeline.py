@@ -189,7 +189,7 @@ def _nuisances(prob, base, runs, b, vehicles):
 
 
 def diagnose(bridge, recordings, *, heldout=None, figures=None, report=None, verbose=False,
-             max_mechanisms=MAX_MECHANISMS):
+             max_mechanisms=MAX_MECHANISMS, idealisation_scale=1.0):
     """Diagnose the mismatch between a bridge model and load-test recordings.
 
     ``bridge``: a bridge file (path) or a :class:`~grillage_lib.bridge.Bridge`; an
@@ -197,16 +197,26 @@ def diagnose(bridge, recordings, *, heldout=None, figures=None, report=None, ver
     ``recordings``: a recordings folder (path) or a loaded ``Recordings``. ``heldout``: the run
     ids kept out of every fit (default: about a third, every path and direction kept in the
     calibration set). ``figures``: a folder for the figures;
-    ``report``: a JSON file to write. Returns a :class:`~.report.DiagnosisResult`.
+    ``report``: a JSON file to write. ``idealisation_scale``: multiplies the model-form
+    budget's idealisation allowance (budget.IDEALISATION; 1 for a grillage of a real bridge;
+    below 1 only where the records are known to come from a structure idealised as the model
+    is, e.g. a finer model of the same grillage, where 0 leaves the measured discretisation
+    part alone). Returns a :class:`~.report.DiagnosisResult`.
     """
+    if not (isinstance(idealisation_scale, (int, float)) and math.isfinite(idealisation_scale)
+            and idealisation_scale >= 0):
+        raise InputError(None, "idealisation_scale", "a finite number >= 0 (1 for a real bridge)",
+                         idealisation_scale)
     from ._blas import single_threaded_blas
 
     with single_threaded_blas():
         return _diagnose(bridge, recordings, heldout=heldout, figures=figures, report=report,
-                         verbose=verbose, max_mechanisms=max_mechanisms)
+                         verbose=verbose, max_mechanisms=max_mechanisms,
+                         idealisation_scale=float(idealisation_scale))
 
 
-def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mechanisms):
+def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mechanisms,
+              idealisation_scale=1.0):
     from .report import DiagnosisResult
 
     t_start = time.perf_counter()
@@ -270,7 +280,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     # form) on the calibration runs, plus the frozen idealisation allowance (budget.py)
     from . import budget as BG
     from . import modal_id as MI
-    bud = BG.measure(prob, base, cal, fw)
+    bud = BG.measure(prob, base, cal, fw, scale=idealisation_scale)
     timing["budget_s"] = bud.wall_s
     # frequencies and damping as data: the first mode of the records' free vibration and of
     # the engineer's model; `damping` is a candidate only when the identified decay says so
@@ -285,6 +295,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         return {r.id: np.where(np.arange(len(r.t))[:, None] >= r.fit0,
                                r.Y - r.zero[None, :] - preds[r.id], np.nan) for r in rr}
 
+    psf_from_f1 = MI.added_mass_from_frequency(modal0, b)
     nuis0 = {r.id: (r.arrival, r.dspeed, r.dlane) for r in runs}
     cells0 = residual_cells(runs, residuals(pred0, runs), sensors, noise, f_qs)
 
@@ -324,6 +335,11 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
             break
         def trial_fit(s):
             trial = active + [(s.cand, s.x)]
+            if s.cand.id == "added_mass" and psf_from_f1 is not None:
+                # frequencies as data: start where the records' first frequency says (a
+                # waveform fit from a small step cannot wrap a phase many cycles over)
+                p0 = s.cand.params[0]
+                trial = active + [(s.cand, np.array([float(np.clip(psf_from_f1, p0.lo, p0.hi))]))]
             kin = s.cand.id in ("speed_error", "lateral_offset")
             keep_kin = {r.id: (r.dspeed, r.dlane) for r in cal}
             if kin:
@@ -409,7 +425,8 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         current.apply(cal)
         active = [(c, x) for (c, _), x in zip(current.active, current.x)]
     if active:
-        final = fitter.fit(active, max_nfev=8, with_sd=True, kinematic=True)
+        final = fitter.fit(active, max_nfev=8, with_sd=True, kinematic=True,
+                           frequency_sd=bud.frequency)
         final.apply(cal)
         active = [(c, x) for (c, _), x in zip(final.active, final.x)]
     else:
@@ -467,15 +484,38 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     modal = MI.record_modes(prob, runs, pb, pa, f1)
     # each named mechanism's evidence beyond the budget: the chi-square its effect buys when
     # the residual's covariance holds the budget's discrepancy as well as the noise
+    # (the first frequency a datum of its own, sharing the frequency budget with the dynamic
+    # data: budget.frequency_datum, budget.energy_frequency_secant)
+    def preds_at(state, store):
+        def at(u):
+            sc = dataclasses.replace(state, bridge=BG.mass_scaled(state.bridge, u),
+                                     bkey=tuple(state.bkey) + (("mass_scale", round(u, 9)),))
+            return preds_with(sc, store)
+        return at
+
+    mrec = (modal.get("record") or [None])[0]
+    mbase = (modal.get("before") or [None])[0]
+    f_base = fw.first_frequency(b, base.bkey)
+    esd_a = BG.energy_frequency_secant(prob, runs, preds_at(st_final, nuis_a), bud, f1)
+    esd_b = BG.energy_frequency_secant(prob, runs, preds_at(base, nuis_b), bud, f1)
+    f_with = BG.frequency_datum(fw.first_frequency(st_final.bridge, st_final.bkey), f_base,
+                                mrec, mbase)
+    z_base = BG.first_mode_damping(b)
+    z_with = BG.damping_datum(BG.first_mode_damping(st_final.bridge), z_base, mrec, mbase)
     material = {}
     for c, _ in active:
         st_wo = MM.realise(ctx, [(cc, xx) for cc, xx in active if cc is not c])
         p_wo = preds_with(st_wo, nuis_a)
-        ev = BG.evidence_beyond_budget(prob, cal, pa, p_wo, bud, f1)
+        f_wo = BG.frequency_datum(fw.first_frequency(st_wo.bridge, st_wo.bkey), f_base,
+                                  mrec, mbase)
+        z_wo = BG.damping_datum(BG.first_mode_damping(st_wo.bridge), z_base, mrec, mbase)
+        ev = BG.evidence_beyond_budget(prob, cal, pa, p_wo, bud, f1, (f_with, f_wo), esd_a,
+                                       (z_with, z_wo))
         material[c.label] = (ev, scr.penalty(c), ev > scr.penalty(c))
         log(f"  evidence beyond the budget of {c.label}: {ev:.1f} (penalty {scr.penalty(c):.1f})")
     verdict, budget_rep, _outside0 = materiality(prob, runs, pb, pa, bud, f1, modal, fit,
-                                              any(v[2] for v in material.values()))
+                                              any(v[2] for v in material.values()),
+                                              (esd_b, esd_a))
     mp = magnitude_phase_rows(runs, sensors, pb, pa)
     timing["show_s"] = time.perf_counter() - t0
 
@@ -589,7 +629,7 @@ def effect_of(prob, runs, fr, cand):
     return worst, where
 
 
-def materiality(prob, runs, pb, pa, bud, f1, modal, fit, any_active):
+def materiality(prob, runs, pb, pa, bud, f1, modal, fit, any_active, e_g=(None, None)):
     """The verdict on materiality (budget.py for the test):
 
     * ``no_missing_physics``: no fitted mechanism is material beyond the budget
@@ -602,8 +642,8 @@ def materiality(prob, runs, pb, pa, bud, f1, modal, fit, any_active):
 
     Returns (verdict, the report's ``budget``, ids outside before)."""
     from . import budget as BG
-    jb = BG.judge(prob, runs, pb, bud, f1)
-    ja = BG.judge(prob, runs, pa, bud, f1)
+    jb = BG.judge(prob, runs, pb, bud, f1, e_g=e_g[0])
+    ja = BG.judge(prob, runs, pa, bud, f1, e_g=e_g[1])
     rec = (modal.get("record") or [None])[0]
     fb_in, fb_mis, f_lim = BG.frequency_inside(rec, (modal.get("before") or [None])[0], bud)
     fa_in, fa_mis, _ = BG.frequency_inside(rec, (modal.get("after") or [None])[0], bud)

@@ -38,6 +38,7 @@ resting on priors, the change that compensates each prior moved by its standard 
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -483,7 +484,14 @@ class Fitter:
                              r.lane_prec / math.sqrt(3)))
         return cols
 
-    def fit(self, active, J_init=None, max_nfev=10, with_sd=True, kinematic=False):
+    def fit(self, active, J_init=None, max_nfev=10, with_sd=True, kinematic=False,
+            frequency_sd=0.0):
+        """Fit the active mechanisms' parameters with the run nuisances (bounded least
+        squares on the whitened residual). With ``with_sd`` the parameters' SDs hold the
+        noise's part, the model floor's (``EPS_MODEL``), the priors' and, with
+        ``frequency_sd`` (the model-form budget's relative SD of the frequencies,
+        budget.Budget.frequency), what a frequency error of that size moves them by: a mass
+        or stiffness parameter trades against it."""
         t0 = time.perf_counter()
         prob = self.prob
         m = sum(len(c.params) for c, _ in active)
@@ -667,9 +675,23 @@ class Fitter:
                         P2, _, _ = prob.predict(st2, r, ta, dspeed=ds, dlane=dl)
                         rr.append(prob.whitened(r, P2).ravel())
                     var_prior += shift(np.concatenate(rr) - r0) ** 2
-            sd_all = np.sqrt(var_noise + var_model + var_prior)
+            # the frequency budget: every frequency one budget SD higher (the bridge's mass
+            # scaled by 1 / (1 + b_f)^2), the residual's change compensated by the parameters
+            var_freq = np.zeros(len(theta))
+            if frequency_sd > 0:
+                from .budget import mass_scaled
+                u = -2.0 * math.log1p(frequency_sd)
+                stf = dataclasses.replace(st, bridge=mass_scaled(st.bridge, u),
+                                          bkey=tuple(st.bkey) + (("mass_scale", round(u, 9)),))
+                rr = []
+                for r in self.runs:
+                    ta, ds, dl = run_args(r, nu)
+                    P2, _, _ = prob.predict(stf, r, ta, dspeed=ds, dlane=dl)
+                    rr.append(prob.whitened(r, P2).ravel())
+                var_freq = shift(np.concatenate(rr) - r0) ** 2
+            sd_all = np.sqrt(var_noise + var_model + var_prior + var_freq)
             parts = {"noise": np.sqrt(var_noise[:m]), "model_form": np.sqrt(var_model[:m]),
-                     "priors": np.sqrt(var_prior[:m])}
+                     "priors": np.sqrt(var_prior[:m]), "frequency_budget": np.sqrt(var_freq[:m])}
             i = 0
             for n_, (c, _) in enumerate(active):
                 k = len(c.params)

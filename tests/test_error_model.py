@@ -1,0 +1,117 @@
+"""The error model's algebra (grillage_lib/diagnosis/budget.py) against dense linear algebra
+and an empirical variance, on small synthetic records.
+
+* the dynamic data's quadratic form with shared nuisances (Woodbury) equals ``d^T (V + G
+  G^T)^-1 d`` by a dense solve;
+* the quasi-static part of ``_quad_form`` (exponential kernel by its tridiagonal inverse per
+  run, the common scale by Sherman-Morrison over the runs) equals ``r^T C^-1 r`` with the
+  covariance written out densely, the noise, the per-crossing discrepancy around the
+  cross-section's largest response and the common scale;
+* the noise share in the dynamic band equals the variance of white noise passed through the
+  band (the two zero-phase low-passes subtracted), measured on the noise itself.
+
+Tolerances: 1e-8 relative for the algebra (double precision, condition numbers below 1e6);
+5 % for the band share (a 40,000-sample record: the variance's relative SE is about
+sqrt(2 / n_eff) = 1.6 % with n_eff the band's 8,000 independent samples, and Welch's leakage
+near the band edges).
+"""
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+
+from grillage_lib.diagnosis import budget as BG
+from grillage_lib.diagnosis.locate import lowpass
+
+
+def test_shared_nuisances_match_a_dense_solve():
+    rng = np.random.default_rng(3)
+    n, ns = 12, 3
+    d = rng.normal(size=n)
+    v = rng.uniform(0.5, 2.0, n)
+    g = rng.normal(size=n)
+    j = rng.integers(0, ns, n)
+    h = rng.uniform(0.1, 1.0, n)
+    G = np.zeros((n, 1 + ns))
+    G[:, 0] = g
+    G[np.arange(n), 1 + j] = h
+    dense = float(d @ np.linalg.solve(np.diag(v) + G @ G.T, d))
+    got = BG._shared(list(zip(d, v, g, j, h)), ns)
+    assert math.isclose(got, dense, rel_tol=1e-10)
+    # and with no shared nuisance it is the plain sum
+    assert math.isclose(BG._shared(list(zip(d, v, 0 * g, j, 0 * h)), ns),
+                        float(np.sum(d * d / v)), rel_tol=1e-12)
+
+
+def _synthetic(n_runs=2, n=240, fs=50.0):
+    """Two strain sensors of one cross-section (same x and height) and one elsewhere, in
+    ``n_runs`` runs: an influence-line-like prediction, a record with noise and a shape error."""
+    rng = np.random.default_rng(11)
+    sensors = [SimpleNamespace(id=f"S{k}", kind="strain", x_m=x, z_m=0.0)
+               for k, x in enumerate((10.0, 10.5, 3.0))]
+    t = np.arange(n) / fs
+    runs, preds, resid = [], {}, {}
+    for i in range(n_runs):
+        bump = np.exp(-0.5 * ((t - 2.4 - 0.2 * i) / 0.6) ** 2)
+        P = np.column_stack([1.0 * bump, 0.3 * bump, 0.5 * bump ** 2])
+        Y = P * (1 + 0.03 * rng.normal(size=3)) + 0.01 * rng.normal(size=P.shape)
+        r = SimpleNamespace(id=f"r{i}", t=t, Y=Y, zero=np.zeros(3), fit0=0, fs=fs,
+                            arrival=0.5, t_cross=4.0)
+        runs.append(r)
+        preds[r.id] = P
+        resid[r.id] = Y - P
+    noise = SimpleNamespace(sigma=np.full(3, 0.01), tau=np.ones(3), qs_fraction=np.full(3, 0.2))
+    prob = SimpleNamespace(ctx=SimpleNamespace(sensors=sensors), noise=noise)
+    bud = BG.Budget(sensors, np.zeros(3), np.array([0.05, 0.05, 0.05]), 0.0, 0.03,
+                    band_hz=(0.25 * fs * 0.05, 0.4 * fs), band_noise=np.full(3, 0.5),
+                    section=BG.sections(sensors, span_m=20.0))
+    return prob, runs, preds, resid, bud
+
+
+def test_quasi_static_quadratic_form_matches_the_dense_covariance():
+    prob, runs, preds, resid, bud = _synthetic()
+    parts = {}
+    BG._quad_form(prob, runs, preds, resid, bud, f1_hz=1.0, parts=parts)
+    f_qs = bud.band_hz[0]
+    assert [list(s) for s in bud.section] == [[0, 1], [0, 1], [2]]
+    for j, s in enumerate(prob.ctx.sensors):
+        rs, Ps, blocks = [], [], []
+        for r in runs:
+            P = preds[r.id]
+            Pl = lowpass(P[:, j], f_qs, r.fs)
+            Rl = lowpass(resid[r.id][:, j], f_qs, r.fs)
+            S = np.abs(lowpass(P, f_qs, r.fs))[:, bud.section[j]].max(axis=1)
+            dt = 1.0 / r.fs
+            ell = 0.5 * r.t_cross
+            tt = np.arange(len(Pl)) * dt
+            K = np.exp(-np.abs(tt[:, None] - tt[None, :]) / ell)
+            b = bud.relative[j]
+            blocks.append(prob.noise.sigma[j] ** 2 * prob.noise.tau[j] * np.eye(len(Pl))
+                          + (b * S)[:, None] * K * (b * S)[None, :])
+            rs.append(Rl)
+            Ps.append(Pl)
+        n = sum(len(x) for x in rs)
+        C = np.zeros((n, n))
+        o = 0
+        for B in blocks:
+            C[o:o + len(B), o:o + len(B)] = B
+            o += len(B)
+        p = np.concatenate(Ps)
+        C += bud.relative[j] ** 2 * np.outer(p, p)
+        rr = np.concatenate(rs)
+        dense = float(rr @ np.linalg.solve(C, rr))
+        assert math.isclose(parts[(s.id, "quasi_static")], dense, rel_tol=1e-8), (s.id, dense)
+
+
+def test_band_noise_share_is_the_variance_white_noise_keeps_in_the_band():
+    fs, n = 200.0, 40000
+    rng = np.random.default_rng(5)
+    x = rng.normal(size=(n, 1))
+    band = (1.5, 21.0)
+    r = SimpleNamespace(Y=x, pre_n=n, zero=np.zeros(1), fs=fs)
+    share = BG.band_noise_fraction([r], band)[0]
+    xb = lowpass(x[:, 0], band[1], fs) - lowpass(x[:, 0], band[0], fs)
+    empirical = float(np.var(xb[500:-500]) / np.var(x))
+    assert abs(share / empirical - 1) < 0.05, (share, empirical)
