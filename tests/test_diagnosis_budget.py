@@ -94,11 +94,13 @@ def test_heavy_added_mass_is_named(root):
     from dataclasses import replace as dcr
 
     from grillage_lib.assembly import assemble
-    from grillage_lib.diagnosis.mechanisms import PSF_KG_M2, _tributary_widths
     from grillage_lib.modal import solve_modes
     b = res.bridge
-    heavy = b.replace(girders=tuple(dcr(g, mass_kg_m=g.mass_kg_m + true * PSF_KG_M2 * w)
-                                    for g, w in zip(b.girders, _tributary_widths(b))))
+    y = b.girder_y_m
+    half = np.diff(y) / 2                     # each line carries half of each bay beside it
+    widths = np.concatenate([[0.0], half]) + np.concatenate([half, [0.0]])
+    heavy = b.replace(girders=tuple(dcr(g, mass_kg_m=g.mass_kg_m + true * 4.882427636 * w)
+                                    for g, w in zip(b.girders, widths)))
     expect = (solve_modes(assemble(heavy), 1).frequencies_hz[0]
               / solve_modes(assemble(b), 1).frequencies_hz[0] - 1)
     rec, bef = rep["modal"]["record"][0], rep["modal"]["before"][0]
