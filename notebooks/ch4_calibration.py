@@ -507,7 +507,9 @@ if benchmark_cases and have("grillage_lib.diagnosis"):
     rows = []
     for name, rep, n_runs, n_sens, wall in Parallel(n_jobs=jobs)(delayed(diagnose_blind)(n) for n in sets):
         truth = json.loads((case_dir(name) / "truth.json").read_text())      # read by the scoring only
-        sc = scorer.score_case(truth, rep)
+        # (issue 5's held-out RMS rule for the twin set; the independent set is scored on its
+        # verdict, set and parameters, its records carrying the shell deck's model-form gap)
+        sc = scorer.score_case(truth, rep, None if sets[name] == "independent" else 1.3)
         rows.append({"set": sets[name], "case": name, "runs_x_sensors": f"{n_runs} x {n_sens}",
                      "truth": scorer.label(truth["verdict"], sc["truth_ids"], truth.get("decoy")),
                      "diagnosis": scorer.label(rep["verdict"], sc["got_ids"]),
