@@ -434,9 +434,8 @@ else:
 # on beam girders (another model form than the grillage, as a real bridge is). Nothing is
 # concealed in them but that model form, so the right answer is `no_missing_physics`.
 #
-# All three come out wrong today. `python benchmarks/truth_model_form.py`
-# (`results/benchmarks/truth_model_form.txt`) measures how the engineer's plane grillage sits
-# against these truths:
+# How the engineer's plane grillage sits against these truths
+# (`python benchmarks/truth_model_form.py`, `results/benchmarks/truth_model_form.txt`):
 #
 # - Against the truth with every mass acting vertically, f1-f3 are within +2.1 to +8.5 %
 #   (45 ft), -3.6 to +3.1 % (80 ft) and -0.2 to +2.2 % (120 ft). An earlier version of the
@@ -447,16 +446,18 @@ else:
 # - The truth's horizontal inertia, which a plane grillage has not: the sway of the
 #   superstructure about its fixed bottom-flange bearing lowers f1 by 1.3-2.5 %, and the
 #   girders swinging across below the deck lower f3 by 3.7-7.3 %.
-# - The diagnosis's own budget test finds the engineer's model inside the budget on every
-#   sensor and on the first frequency of the 45 ft and 120 ft bridges (on the 80 ft one a
-#   gauge on the fascia girder near the bearing is outside). What names mechanisms there is
-#   the second gate, the evidence beyond the budget. On the 45 ft case, 74 % of added mass's
-#   evidence (57,816 of 78,364 chi-square units, against a penalty of 10) comes from the
-#   accelerations during the crossing and most of the rest from the strain records' free
-#   vibration. The budget holds a frequency error as a linear term, ``(t - t_0) dP/dt``,
-#   true while the phase drift is a small part of a cycle; the 4.7 % gap (0.29 Hz) drifts
-#   0.35-1.4 cycles over one crossing of the HS20 at 40-10 mph. And the discrepancy it allows
-#   scales with the prediction sample by sample, which is small in the free vibration.
+#
+# The diagnosis judges these gaps with one error model for its budget test and for a
+# mechanism's evidence (the method page, section 5): the quasi-static waveform with the budget
+# as a scale common to all runs and per crossing, the dynamic band as each run's energy with a
+# frequency nuisance shared by all runs, the first frequency and damping ratio as data. On the
+# 45 ft bridge's null case the engineer's model is inside the budget on every sensor and on
+# its first frequency (4.7 % low against a limit of 9.9 %), but added mass fitted to the
+# frequency (16 psf) keeps an evidence of 11.7 against a penalty of 10.1, so it is named:
+# a marginal call. On the 120 ft bridge an accelerometer's energy on the span is outside
+# the budget. On the 80 ft skewed bridge a gauge 3 ft from a bearing on the fascia girder reads
+# about half its own peak more than the grillage in the centre and far lanes, a shape no
+# mechanism of the library makes (the method page, section 7).
 
 # %%
 def load_module(name, path):
