@@ -221,10 +221,13 @@ class DiagnosisResult:
                          f"  after {100 * v['after']['excess']:6.2f} %"
                          f"{' OUTSIDE' if v['after']['outside'] else ''}")
         if self.within_budget:
-            L.append("[[Within the budget]] fitted, but the engineer's model is already inside "
-                     "the budget: not named")
+            L.append("[[Within the budget]] fitted, but its evidence does not survive the "
+                     "model-form budget (chi-square beyond the budget against the BIC penalty): "
+                     "not named")
             for m in self.within_budget:
-                L.append(f"    {m['id']}: {m['parameters']}")
+                eb = m.get("evidence_beyond_budget", {})
+                L.append(f"    {m['id']}: {m['parameters']}  (evidence {eb.get('dchi2', float('nan')):.1f}, "
+                         f"penalty {eb.get('penalty', float('nan')):.1f})")
         if self.magnitude_phase:
             L.append("[[Magnitude and phase]] Sprague-Geers M (magnitude, >0: model large) and "
                      "P (phase, 0..1), before -> after")
