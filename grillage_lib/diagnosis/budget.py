@@ -520,6 +520,13 @@ def mass_scaled(bridge, ln_kappa):
                             steel_mass_kg_m=g.steel_mass_kg_m * k) for g in bridge.girders))
 
 
+def mass_scaled_state(state, ln_kappa):
+    """A model state (mechanisms.State) on the bridge :func:`mass_scaled` by ``exp(ln_kappa)``,
+    under its own forward-model key."""
+    return dataclasses.replace(state, bridge=mass_scaled(state.bridge, ln_kappa),
+                               bkey=tuple(state.bkey) + (("mass_scale", round(float(ln_kappa), 9)),))
+
+
 def energy_frequency_secant(prob, runs, preds_at, budget, f1_hz):
     """Per run and sensor, how far the dynamic band's energy on the span moves when every
     frequency moves by one frequency-budget SD: ``(E(f (1 + b_f)) - E(f (1 - b_f))) / 2``,

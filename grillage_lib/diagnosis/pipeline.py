@@ -488,9 +488,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     # data: budget.frequency_datum, budget.energy_frequency_secant)
     def preds_at(state, store):
         def at(u):
-            sc = dataclasses.replace(state, bridge=BG.mass_scaled(state.bridge, u),
-                                     bkey=tuple(state.bkey) + (("mass_scale", round(u, 9)),))
-            return preds_with(sc, store)
+            return preds_with(BG.mass_scaled_state(state, u), store)
         return at
 
     mrec = (modal.get("record") or [None])[0]

@@ -38,7 +38,6 @@ resting on priors, the change that compensates each prior moved by its standard 
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -679,10 +678,8 @@ class Fitter:
             # scaled by 1 / (1 + b_f)^2), the residual's change compensated by the parameters
             var_freq = np.zeros(len(theta))
             if frequency_sd > 0:
-                from .budget import mass_scaled
-                u = -2.0 * math.log1p(frequency_sd)
-                stf = dataclasses.replace(st, bridge=mass_scaled(st.bridge, u),
-                                          bkey=tuple(st.bkey) + (("mass_scale", round(u, 9)),))
+                from .budget import mass_scaled_state
+                stf = mass_scaled_state(st, -2.0 * math.log1p(frequency_sd))
                 rr = []
                 for r in self.runs:
                     ta, ds, dl = run_args(r, nu)
