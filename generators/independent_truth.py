@@ -21,8 +21,15 @@ compiled member properties):
   ``benchmarks/truth_model_form.py``, section 5);
 * **bearings** at the bottom flange (a stiff stool from the girder end node down to a bearing
   node), free to rotate: at the first bearing line the middle girder's bearing is fixed along
-  the span and the others slide, at the second line every bearing slides; all are guided
-  across and carry vertical load; end diaphragms (C15x33) along the bearing lines. (With every
+  the span and the others slide, at the second line every bearing slides; at each line only
+  the middle girder's bearing is guided across (one lateral restraint per support, the rule of
+  good articulation: SCI Guidance Note 1.04, "Bridge articulation"; the others slide both
+  ways), and all carry vertical load; end diaphragms (C15x33) along the bearing lines.
+  (Version 1.3 guided every bearing across: on the 25 deg skew the bottom-flange guides, the
+  end diaphragms and the deck then formed a frame that put +12 microstrain into the fascia
+  girder under the far lane, against -4.7 in any grillage, and 9-13 microstrain into the gauge
+  36 in from the bearing where the grillage has -1..4; ``Options(guided="all")`` keeps that
+  variant. On the square bridges it moves strains by under 0.2 %.) (With every
   bearing of the first line fixed along the span, the deck's in-plane stiffness and the
   bottom-flange pins form a frame that restrains each girder's end rotation against the
   others': on the 45 ft bridge the grillage's static strains then differ by 16-20 % and a
@@ -106,7 +113,8 @@ from grillage_lib.files.output import write_atomic          # noqa: E402
 from grillage_lib.sections import new_jersey_barrier, plate_girder, w_shape, w_shape_table  # noqa: E402
 from grillage_lib.units import parse_quantity                # noqa: E402
 
-VERSION = "1.3"                # 1.3: the girders' plan rotation no longer tied to the shell's drilling DOF
+VERSION = "1.4"                # 1.4: one bearing per line guided across (1.3 guided all); 1.3: the
+                               # girders' plan rotation no longer tied to the shell's drilling DOF
 IN, FT, MPH, KIP = 0.0254, 0.3048, 0.44704, 4448.2216152605
 PSF_KG_M2 = 4.882427636
 G_ACC = 9.80665
@@ -241,6 +249,8 @@ class Options:
     soft_girders: tuple = ()            # which girders' bearings are soft (empty: all)
     fixed_x: str = "middle"             # bearings fixed along the span at the first line:
                                         # the "middle" girder's only (default), or "all"
+    guided: str = "middle"              # bearings guided across (y held) at each line: the
+                                        # "middle" girder's only (default), or "all" (v1.3)
     tie_plan_rotation: bool = False     # version 1.2's links: the girders' rotation about the
                                         # vertical tied to the shell's drilling rotation (kept
                                         # to measure it: benchmarks/truth_model_form.py)
@@ -386,7 +396,8 @@ def build_opensees(dr: Drawings, opt: Options, dx_target: float) -> Built:
             soft = opt.soft_kv > 0 and (not opt.soft_girders or k in opt.soft_girders)
             fz = 0 if soft else 1
             fx = end == 0 and (opt.fixed_x == "all" or k == len(dr.ys) // 2)
-            ops.fix(tag, 1 if fx else 0, 1, fz, 0, 0, 0)
+            fy = opt.guided == "all" or k == len(dr.ys) // 2
+            ops.fix(tag, 1 if fx else 0, 1 if fy else 0, fz, 0, 0, 0)
             if soft:
                 ops.node(tag + 1, x, y, float(mesh.z_b[k]))
                 ops.fix(tag + 1, 1, 1, 1, 1, 1, 1)
@@ -1606,6 +1617,7 @@ def null_gap(site_key: str, dx=0.6, log=print) -> dict:
     dr = tr.dr
     xs = np.arange(-1.0, dr.span + 30 * FT, 0.25)
     peak_t = np.zeros(len(tr.sensors)); peak_e = np.zeros(len(tr.sensors))
+    lane_t, lane_e = [], []             # each path's signed peaks: the gap anywhere
     for p in tr.site.paths_in:
         r = Run("s", 1, 1, 1.0, p * IN, 1.0, p * IN, 0, 0)
         X, Y = wheel_positions(dr, tr.axles, r, xs)
@@ -1613,11 +1625,16 @@ def null_gap(site_key: str, dx=0.6, log=print) -> dict:
         Wm = patch_weights(tm.built, X.ravel(), Y.ravel())
         Yt = np.einsum("w,pws->ps", P0, (Wm @ tm.G.T).reshape(X.shape[0], X.shape[1], -1))
         Ye = engineer_static(tr.site, dr, tr.sensors, tr.axles, X, Y)
+        lane_t.append(_signed_peak(Yt)); lane_e.append(_signed_peak(Ye))
         for i in range(len(tr.sensors)):
             k = int(np.argmax(np.abs(Yt[:, i])))
             if abs(Yt[k, i]) > abs(peak_t[i]):
                 peak_t[i] = Yt[k, i]
                 peak_e[i] = Ye[:, i][np.argmax(np.abs(Ye[:, i]))]
+    # the gap anywhere: on each path, the model's peak against the truth's, as a share of the
+    # sensor's largest response (a gauge under the far lane errs by a share of its own peak)
+    rel = np.abs(np.array(lane_e) - np.array(lane_t)) / np.maximum(np.abs(peak_t), 1e-30)
+    gap_any, path_any = 100 * rel.max(axis=0), rel.argmax(axis=0)
     for i, s in enumerate(tr.sensors):
         if s.kind == "accel":
             continue
@@ -1625,7 +1642,8 @@ def null_gap(site_key: str, dx=0.6, log=print) -> dict:
         rows.append({"bridge": site_key, "quantity": f"static_{s.kind}", "sensor": s.id,
                      "kind": s.kind, "girder": dr.names[s.k],
                      "unit": u, "truth": peak_t[i] / f, "model": peak_e[i] / f,
-                     "gap_pct": 100 * float(peak_e[i] / peak_t[i] - 1)})
+                     "gap_pct": 100 * float(peak_e[i] / peak_t[i] - 1),
+                     "gap_any_pct": float(gap_any[i]), "gap_any_path": int(path_any[i]) + 1})
     # dynamic gap in noise SD, per sensor (for the severity rule)
     th = filtered(truth_histories(tr))
     eh = filtered([(t, Y) for t, Y in engineer_histories(tr.site, dr, tr.sensors, tr.vehicle_file, tr.runs)])
@@ -1640,6 +1658,11 @@ def null_gap(site_key: str, dx=0.6, log=print) -> dict:
                      "gap_sd": float(gap[i])})
     return {"rows": rows, "gap_sigma": gap.tolist(), "sensors": [s.id for s in tr.sensors],
             "version": VERSION}
+
+
+def _signed_peak(Y):
+    """Each column's value of largest magnitude (with its sign)."""
+    return Y[np.argmax(np.abs(Y), axis=0), np.arange(Y.shape[1])]
 
 
 def write_null_gap_table(gaps: dict, path=ROOT / "results" / "tables" / "independent_null_gap.csv"):
