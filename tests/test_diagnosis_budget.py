@@ -91,10 +91,6 @@ def test_heavy_added_mass_is_named(root):
     # spread as the generator spreads it; 12.8 %, less than a uniform 1 - 1 / sqrt(1.35) =
     # 13.9 % since the overhangs carry none), within 3 identification SDs plus 0.3 % (the
     # mesh and mass-form gap and the modes' interaction)
-    _frequency_shift_matches_the_mass(res, rep, true)
-
-
-def _frequency_shift_matches_the_mass(res, rep, true_psf):
     from dataclasses import replace as dcr
 
     from grillage_lib.assembly import assemble
@@ -103,7 +99,7 @@ def _frequency_shift_matches_the_mass(res, rep, true_psf):
     y = b.girder_y_m
     half = np.diff(y) / 2                     # each line carries half of each bay beside it
     widths = np.concatenate([[0.0], half]) + np.concatenate([half, [0.0]])
-    heavy = b.replace(girders=tuple(dcr(g, mass_kg_m=g.mass_kg_m + true_psf * 4.882427636 * w)
+    heavy = b.replace(girders=tuple(dcr(g, mass_kg_m=g.mass_kg_m + true * 4.882427636 * w)
                                     for g, w in zip(b.girders, widths)))
     expect = (solve_modes(assemble(heavy), 1).frequencies_hz[0]
               / solve_modes(assemble(b), 1).frequencies_hz[0] - 1)
@@ -114,20 +110,18 @@ def _frequency_shift_matches_the_mass(res, rep, true_psf):
 
 
 def test_three_percent_added_mass_is_within_a_real_bridges_budget(root):
-    """The same records with the default allowance: the records' first frequency is seen 1.5 %
-    below the model's, as the concealed mass puts it, and that is inside the 3 % frequency
-    budget, as is every sensor; so the selection stops before any mechanism (the smallest set
-    that brings the model inside the budget is the empty one) and the verdict is
-    ``no_missing_physics``. Its pair is the heavy case above, which the same rule names."""
+    """The same records with the default allowance: added mass is fitted to its value (10 %)
+    and reported within the budget, not named, and the verdict is ``no_missing_physics``."""
     res = _diagnosed("added_mass", root)
     rep = res.report()
     assert rep["verdict"] == "no_missing_physics", res.text()
     assert rep["mechanisms"] == []
-    assert not any(b["before"]["outside"] for b in rep["budget"].values())
-    assert not rep["selection"] or "stopped" in rep["selection"][-1], rep["selection"]
+    wb = [m for m in rep["within_budget"] if m["id"] == "added_mass"]
+    assert len(wb) == 1, res.text()
     true = 0.03 * sum(g.mass_kg_m for g in res.bridge.girders) / (
         4.882427636 * (res.bridge.girder_y_m[-1] - res.bridge.girder_y_m[0]))
-    _frequency_shift_matches_the_mass(res, rep, true)
+    assert abs(wb[0]["parameters"]["added_mass_psf"] - true) <= 0.1 * true
+    assert not wb[0]["evidence_beyond_budget"]["material"]
 
 
 def test_half_percent_frequency_misfit_names_no_mechanism(root):

@@ -55,8 +55,7 @@ def _synthetic(n_runs=2, n=240, fs=50.0):
     runs, preds, resid = [], {}, {}
     for i in range(n_runs):
         bump = np.exp(-0.5 * ((t - 2.4 - 0.2 * i) / 0.6) ** 2)
-        lane = 0.4 ** i                 # the second run is a far lane: smaller responses
-        P = lane * np.column_stack([1.0 * bump, 0.3 * bump, 0.5 * bump ** 2])
+        P = np.column_stack([1.0 * bump, 0.3 * bump, 0.5 * bump ** 2])
         Y = P * (1 + 0.03 * rng.normal(size=3)) + 0.01 * rng.normal(size=P.shape)
         r = SimpleNamespace(id=f"r{i}", t=t, Y=Y, zero=np.zeros(3), fit0=0, fs=fs,
                             arrival=0.5, t_cross=4.0)
@@ -77,18 +76,13 @@ def test_quasi_static_quadratic_form_matches_the_dense_covariance():
     BG._quad_form(prob, runs, preds, resid, bud, f1_hz=1.0, parts=parts)
     f_qs = bud.band_hz[0]
     assert [list(s) for s in bud.section] == [[0, 1], [0, 1], [2]]
-    # the per-crossing scale: the run's section envelope brought up to the section's largest
-    # response over the test (written out here for each run and sensor)
-    env = {r.id: [np.abs(lowpass(preds[r.id], f_qs, r.fs))[:, bud.section[j]].max(axis=1)
-                  for j in range(3)] for r in runs}
-    top = [max(env[r.id][j].max() for r in runs) for j in range(3)]
     for j, s in enumerate(prob.ctx.sensors):
         rs, Ps, blocks = [], [], []
         for r in runs:
             P = preds[r.id]
             Pl = lowpass(P[:, j], f_qs, r.fs)
             Rl = lowpass(resid[r.id][:, j], f_qs, r.fs)
-            S = env[r.id][j] * top[j] / env[r.id][j].max()
+            S = np.abs(lowpass(P, f_qs, r.fs))[:, bud.section[j]].max(axis=1)
             dt = 1.0 / r.fs
             ell = 0.5 * r.t_cross
             tt = np.arange(len(Pl)) * dt

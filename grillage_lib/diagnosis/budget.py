@@ -19,12 +19,10 @@ It reads each record in two parts, split at the quasi-static corner ``f_qs = f1 
   samples), ``b_j`` the sensor's relative budget, ``K_l(t, t') = exp(-|t - t'| / l)`` with
   ``l = t_cross / 2`` (an idealisation moves a whole influence line together). The budget
   applies twice: once as a scale of the sensor's own response common to every run (a girder's
-  section and share idealised once for the whole test), once per crossing, scaled by ``S_r(t)``:
-  the largest quasi-static response of the sensor's cross-section (:func:`sections`) in the
-  run, brought up to that section's largest response over the test (:func:`section_scales`).
-  A grillage's load distribution is idealised for the section as a whole, so a fascia girder
-  under a far lane, whose own share is small, errs by a fraction of the section's load effect,
-  whether or not the layout has gauges on the other girders of that section;
+  section and share idealised once for the whole test), once per crossing, scaled by ``S_r(t)``,
+  the largest quasi-static response of the sensor's cross-section (:func:`sections`: a
+  grillage's load distribution is idealised for the section as a whole, so a fascia girder
+  under a far lane, whose own share is small, errs by a fraction of the largest share);
 * **the dynamic band** (every sensor between ``f_qs`` and ``BAND_TOP`` times the model's third
   frequency: the modes a grillage is trusted for; above them the records hold local deck and
   higher-mode response no grillage idealises): not its waveform, whose phase drifts by a cycle
@@ -274,32 +272,14 @@ def sections(sensors, span_m, dx=None):
 
 
 def section_scale(P, budget, fs):
-    """Per sample and sensor, the largest quasi-static response of the sensor's cross-section
-    (:func:`sections`) in one run: the shape of the per-crossing discrepancy's scale."""
+    """Per sample and sensor, the scale of the per-crossing discrepancy: the largest
+    quasi-static response of the sensor's cross-section (:func:`sections`)."""
     Pf = np.where(np.isfinite(P), P, 0.0)
     A = np.abs(lowpass(Pf, budget.band_hz[0], fs))
     out = A.copy()
     for j, sec in enumerate(budget.section or []):
         if len(sec):
             out[:, j] = A[:, sec].max(axis=1)
-    return out
-
-
-def section_scales(runs, preds, budget):
-    """Per run, the scale of the per-crossing discrepancy (samples from ``fit0``, sensors): the
-    run's section envelope (:func:`section_scale`) brought up to the section's largest
-    response over the whole test. A grillage idealises a cross-section's load distribution as a
-    whole, so a gauge's error under a far lane is a share of the section's load effect, which
-    the runs in the other lanes measure, not of the small share the far lane gives it. Without
-    this, the budget would hang on how many gauges the layout puts in one section: a lone gauge
-    (one 3 ft from a bearing) had only its own far-lane response as its scale."""
-    env = {r.id: section_scale(preds[r.id][r.fit0:], budget, r.fs) for r in runs}
-    peak = np.max([e.max(axis=0) if len(e) else np.zeros(e.shape[1]) for e in env.values()],
-                  axis=0)
-    out = {}
-    for rid, e in env.items():
-        top = e.max(axis=0) if len(e) else np.zeros(e.shape[1])
-        out[rid] = e * np.where(top > 0, peak / np.where(top > 0, top, 1.0), 1.0)[None, :]
     return out
 
 
@@ -362,12 +342,11 @@ def judge(prob, runs, preds, budget, f1_hz, alpha=ALPHA_FAMILY, e_g=None):
     As = np.zeros(ns)
     dyn = [[] for _ in range(ns)]
     dvg = [[] for _ in range(ns)]
-    scales = section_scales(runs, preds, budget)
     for r in runs:
         P = preds[r.id][r.fit0:]
         R = r.Y[r.fit0:] - r.zero[None, :] - P
         dt = 1.0 / r.fs
-        Ssec = scales[r.id]
+        Ssec = section_scale(P, budget, r.fs)
         for j, s in enumerate(sensors):
             Pj = np.where(np.isfinite(P[:, j]), P[:, j], 0.0)
             m, Pl, Rl, n, e_rec, e_mod, _ = _split(prob, r, Pj, R[:, j], j, s.kind, band)
@@ -474,12 +453,11 @@ def _quad_form(prob, runs, preds, resid, budget, f1_hz, parts=None, e_g=None, fr
     total = 0.0
     shared = {}
     dvg = []
-    scales = section_scales(runs, preds, budget)
     for r in runs:
         P = preds[r.id][r.fit0:]
         R = resid[r.id][r.fit0:]
         dt = 1.0 / r.fs
-        Ssec = scales[r.id]
+        Ssec = section_scale(P, budget, r.fs)
         for j, s in enumerate(sensors):
             Pj = np.where(np.isfinite(P[:, j]), P[:, j], 0.0)
             m, Pl, Rl, n, e_rec, e_mod, e_cov = _split(prob, r, Pj, R[:, j], j, s.kind, band)

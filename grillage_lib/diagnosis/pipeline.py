@@ -317,30 +317,6 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     history = []
     tried = {}
     r_cur = scr.r0
-    mrec0 = (modal0.get("record") or [None])[0]
-    mbase0 = (modal0.get("before") or [None])[0]
-    f_base0 = fw.first_frequency(b, base.bkey)
-    z_base0 = BG.first_mode_damping(b)
-
-    def evidence_of(fr, cand):
-        """A trial's evidence beyond the budget (budget.evidence_beyond_budget), at the trial
-        fit's nuisances: the chi-square the candidate buys when the residual's covariance
-        holds the model-form discrepancy as well as the noise."""
-        keep = {r.id: (r.arrival, r.dspeed, r.dlane) for r in cal}
-        fr.apply(cal)
-        st_t = MM.realise(ctx, fr.active)
-        st_o = MM.realise(ctx, [(c, x) for c, x in fr.active if c is not cand])
-        p_t, p_o = preds_for(st_t, cal), preds_for(st_o, cal)
-        esd = BG.energy_frequency_secant(
-            prob, cal, lambda u: preds_for(BG.mass_scaled_state(st_t, u), cal), bud, f1)
-        fd = [BG.frequency_datum(fw.first_frequency(st.bridge, st.bkey), f_base0, mrec0, mbase0)
-              for st in (st_t, st_o)]
-        zd = [BG.damping_datum(BG.first_mode_damping(st.bridge), z_base0, mrec0, mbase0)
-              for st in (st_t, st_o)]
-        for r in cal:
-            r.arrival, r.dspeed, r.dlane = keep[r.id]
-        return BG.evidence_beyond_budget(prob, cal, p_t, p_o, bud, f1, tuple(fd), esd, tuple(zd))
-
     while len(active) < max_mechanisms:
         ids = {c.id for c, _ in active}
         if active:
@@ -411,27 +387,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
             log(f"  trial {s.cand.label}: dchi2 {dchi2:.1f} dBIC {dbic:.1f} effect {eff:.2f} sigma "
                 f"x {np.round(fr.x[-1], 4)} ({fr.nfev} evals, {fr.wall_s:.1f} s)")
         trials.sort(key=lambda t: -t[0])
-        # a trial enters only when it is material beyond the budget (its evidence under the
-        # same error model as the verdict's exceeds its BIC penalty), and the round's trials
-        # are ranked by that evidence: the noise-only chi-square of a record made by another
-        # model form is many noise SD on every sensor, so by it alone every round finds a
-        # candidate and the selection always reached three mechanisms
-        pick, best_ev = None, -math.inf
-        for dbic, dchi2, fr, s in trials:
-            if dbic <= 0 or fr.effect_sigma < A_MIN:
-                continue
-            ev = evidence_of(fr, s.cand)
-            tried[s.cand.label]["evidence_beyond_budget"] = ev
-            log(f"  {s.cand.label}: evidence beyond the budget {ev:.1f} (penalty "
-                f"{scr.penalty(s.cand):.1f})")
-            if ev > scr.penalty(s.cand) and ev - scr.penalty(s.cand) > best_ev:
-                pick, best_ev = (dbic, dchi2, fr, s), ev - scr.penalty(s.cand)
-        if pick is None:
-            dbic, dchi2, fr, s = trials[0]
-            history.append({"rejected": s.cand.label, "dbic": dbic, "effect_sigma": fr.effect_sigma,
-                            "stopped": "no candidate material beyond the model-form budget"})
-            break
-        dbic, dchi2, fr, s = pick
+        dbic, dchi2, fr, s = trials[0]
         within_notes = False
         if s.cand.id in ("speed_error", "lateral_offset"):
             # a speed or path that differs from the notes by less than they are written to is

@@ -21,11 +21,7 @@ when the model explains everything.
    effect smaller than that is not visible in any one record; the benchmark effects are 3-10).
    Forward selection, the best candidate per round, each mechanism id at most once, at most
    ``MAX_MECHANISMS = 3`` (more simultaneous omissions than that are not identifiable from a
-   load test: the verdict is then ``unexplained``). A round's trials that pass these tests
-   are ranked by their evidence beyond the model-form budget (budget.evidence_beyond_budget:
-   the chi-square the candidate buys under noise plus the budget's discrepancy, the verdict's
-   error model), and the best enters only when that evidence exceeds its BIC penalty; when
-   none does, selection stops (pipeline.py).
+   load test: the verdict is then ``unexplained``).
 4. **Explained?** After the fit, every sensor's residual variance over all runs (and every
    sensor x run x window cell's) is compared with its pre-arrival noise by an F-test at a family
    error rate of 0.1 % (Bonferroni over sensors and over cells), allowing a model-form floor of
