@@ -1626,11 +1626,8 @@ def null_gap(site_key: str, dx=0.6, log=print) -> dict:
         Yt = np.einsum("w,pws->ps", P0, (Wm @ tm.G.T).reshape(X.shape[0], X.shape[1], -1))
         Ye = engineer_static(tr.site, dr, tr.sensors, tr.axles, X, Y)
         lane_t.append(_signed_peak(Yt)); lane_e.append(_signed_peak(Ye))
-        for i in range(len(tr.sensors)):
-            k = int(np.argmax(np.abs(Yt[:, i])))
-            if abs(Yt[k, i]) > abs(peak_t[i]):
-                peak_t[i] = Yt[k, i]
-                peak_e[i] = Ye[:, i][np.argmax(np.abs(Ye[:, i]))]
+        larger = np.abs(lane_t[-1]) > np.abs(peak_t)      # each sensor's path of largest response
+        peak_t[larger], peak_e[larger] = lane_t[-1][larger], lane_e[-1][larger]
     # the gap anywhere: on each path, the model's peak against the truth's, as a share of the
     # sensor's largest response (a gauge under the far lane errs by a share of its own peak)
     rel = np.abs(np.array(lane_e) - np.array(lane_t)) / np.maximum(np.abs(peak_t), 1e-30)

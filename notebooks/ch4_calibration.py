@@ -452,12 +452,13 @@ else:
 # as a scale common to all runs and per crossing, the dynamic band as each run's energy with a
 # frequency nuisance shared by all runs, the first frequency and damping ratio as data. On the
 # 45 ft bridge's null case the engineer's model is inside the budget on every sensor and on
-# its first frequency (4.7 % low against a limit of 9.9 %), but added mass fitted to the
-# frequency (16 psf) keeps an evidence of 11.7 against a penalty of 10.1, so it is named:
-# a marginal call. On the 120 ft bridge an accelerometer's energy on the span is outside
-# the budget. On the 80 ft skewed bridge a gauge 3 ft from a bearing on the fascia girder reads
-# about half its own peak more than the grillage in the centre and far lanes, a shape no
-# mechanism of the library makes (the method page, section 7).
+# its first frequency (4.7 % off against a limit of 9.9 %), but added mass fitted to the
+# frequency (15 psf) keeps an evidence of 11.2 against a penalty of 10.1, so it is named:
+# a marginal call. On the 120 ft bridge two accelerometers' energy on the span is outside the
+# budget. On the 80 ft skewed bridge the engineer's model is inside the budget everywhere, but
+# the selection, which ranks candidates by the noise-only chi-square, takes three mechanisms
+# (added mass, diaphragm stiffness, girder damage) and the fitted model ends outside on the
+# gauge 3 ft from a bearing and on one accelerometer (the method page, section 7).
 
 # %%
 def load_module(name, path):
