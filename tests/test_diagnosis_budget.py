@@ -190,3 +190,54 @@ def test_report_carries_magnitude_phase_per_sensor_and_run(root):
     pa = np.mean([r["after"]["P"] for r in rows if r["sensor"] in acc])
     assert pa < 0.8 * pb, (pb, pa)
     assert "[[Magnitude and phase]]" in res.text() and "[[Model-form budget]]" in res.text()
+
+
+def _bridge(kind="null"):
+    from grillage_lib.files.bridge_file import bridge_from_dict, read_toml
+    f = CASES / kind / "bridge.toml"
+    return bridge_from_dict(read_toml(f), file=str(f))
+
+
+def _modes(bridge, n=1):
+    from grillage_lib.assembly import assemble
+    from grillage_lib.modal import solve_modes
+    m = solve_modes(assemble(bridge), n)
+    return np.asarray(m.frequencies_hz, float), m
+
+
+@pytest.mark.parametrize("f_ratio", [0.95, 1.03])
+def test_profiled_frequency_meets_the_record(f_ratio):
+    """The frequency nuisance profiled on the first-frequency datum: the mass-scaled model's
+    first frequency is the record's (to the eigensolver's precision, 1e-9 relative: a uniform
+    mass scale moves every frequency by exactly ``exp(-u / 2)``), and the nuisance's prior
+    cost is ``(d / b_f)^2``. Either sign of the gap: a sign error moves the model away."""
+    from grillage_lib.diagnosis import budget as BG
+    b = _bridge()
+    fm = _modes(b)[0][0]
+    fr = f_ratio * fm
+    datum = ((fr - fm) / fr, 1e-6)
+    u, at, cost = BG.profiled_frequency(datum, 0.03)
+    assert _modes(BG.mass_scaled(b, u))[0][0] == pytest.approx(fr, rel=1e-9)
+    assert at == (0.0, 1e-6)
+    assert cost == pytest.approx((datum[0] / 0.03) ** 2, rel=1e-12)
+    assert BG.profiled_frequency(None, 0.03) == (0.0, None, 0.0)
+
+
+def test_transverse_nuisance_moves_the_most_sensitive_mode_by_the_frequency_budget():
+    """The transverse stiffness nuisance's SD is the log factor that moves the most
+    sensitive of the first three modes by ``b_f`` (Rayleigh's quotient): checked against
+    the eigenvalues of the model with the transverse members' stiffness scaled by
+    ``exp(+-SD)`` (central difference; second-order error under 5 % of the shift at an SD
+    of about 0.1), and the first-frequency loading likewise."""
+    from grillage_lib.diagnosis import budget as BG
+    b = _bridge()
+    bf = 0.03
+    sd, f1_load = BG.transverse_nuisance(b, bf)
+    assert 0 < sd <= 1.0
+    f0 = _modes(b, 3)[0]
+    hi = _modes(BG.transverse_scaled(b, sd), 3)[0]
+    lo = _modes(BG.transverse_scaled(b, -sd), 3)[0]
+    shift = (np.log(hi) - np.log(lo)) / 2
+    assert np.max(np.abs(shift)) == pytest.approx(bf, rel=0.05)
+    assert shift[0] == pytest.approx(f1_load, abs=0.05 * bf)
+    assert np.all(f0 > 0)

@@ -28,14 +28,21 @@ It reads each record in two parts, split at the quasi-static corner ``f_qs = f1 
   higher-mode response no grillage idealises): not its waveform, whose phase drifts by a cycle
   over a crossing for a frequency a few per cent off, but its mean energy on the span in each
   run, a datum with the noise's variance and an amplitude budget (:attr:`Budget.dynamic`, the
-  accelerations' allowance). Two nuisances are shared by these data: each sensor's amplitude
-  (one per sensor, common to its runs, SD the same budget) and the frequency (one for the whole
+  accelerations' allowance). Three nuisances are shared by these data: each sensor's amplitude
+  (one per sensor, common to its runs, SD the same budget), the frequency (one for the whole
   test, SD the frequency budget ``b_f``; it moves every energy by its secant,
-  :func:`energy_frequency_secant`, and the model's first frequency by ``b_f``);
+  :func:`energy_frequency_secant`, and the model's first frequency by ``b_f``) and the
+  transverse stiffness (one for the whole test, SD the log factor that moves the most
+  sensitive of the first three modes by ``b_f``: :func:`transverse_nuisance`; a grillage
+  idealises the spacing of its torsional modes from its bending ones as well as their level);
 * **the first frequency** identified from the free vibration (:mod:`.modal_id`), a datum with
-  its identification SD, sharing the frequency nuisance (:func:`frequency_datum`).
+  its identification SD, sharing those nuisances (:func:`frequency_datum`).
 
-A frequency misfit is thus handled exactly, on every sensor, with one value for all runs, as an
+The frequency nuisance is **profiled** where the record's first frequency is identified
+(:func:`profiled_frequency`): each model is judged, and a mechanism's evidence measured, with
+its masses scaled so that its first frequency is the record's, at the nuisance's prior cost
+``(d / b_f)^2``; the secants then carry only what the identification leaves. A frequency
+misfit is thus handled exactly, on every sensor, with one value for all runs, as an
 idealisation is; damping is left to the modal data (the decay).
 
 **The budget** ``b_j`` is the sum of two parts (each a relative SD of the signal):
@@ -298,18 +305,34 @@ def _energy_term(prob, j, n, e_rec, e_mod, b_dyn, s2, e_cov=None):
     return e_rec - s2 - e_mod, max(var, 1e-300)
 
 
+def _loadings(e_g, budget):
+    """The shared dynamic nuisances as ``[(secants, first-frequency loading)]``: ``e_g`` is
+    None, one dict of energy secants (:func:`energy_frequency_secant`, the frequency
+    nuisance, which moves the first frequency by ``budget.frequency``) or a list of such
+    pairs (:func:`shared_nuisances`)."""
+    if e_g is None:
+        return []
+    if isinstance(e_g, dict):
+        return [(e_g, budget.frequency)]
+    return list(e_g)
+
+
 def _shared(data, n_sensors):
     """``d^T (diag(v) + G G^T)^-1 d`` (Woodbury) for the dynamic data ``data`` = [(d, v, g,
     j, h)]: independent residuals ``d`` with variances ``v``, and nuisances of unit SD shared
-    by many of them: the frequency (one for all; it moves datum ``i`` by ``g_i``) and each
-    sensor's dynamic amplitude (one per sensor ``j``, common to its runs; ``h_i``)."""
+    by many of them: the frequency and the transverse stiffness (each one for all; they move
+    datum ``i`` by the vector ``g_i``) and each sensor's dynamic amplitude (one per sensor
+    ``j``, common to its runs; ``h_i``)."""
     if not data:
         return 0.0
-    d, v, g, j, h = (np.array(c) for c in zip(*data))
-    d, v, g, h = (np.asarray(a, float) for a in (d, v, g, h))
-    G = np.zeros((len(d), 1 + n_sensors))
-    G[:, 0] = g
-    G[np.arange(len(d)), 1 + j.astype(int)] = h
+    d, v, g, j, h = zip(*data)
+    d, v, h = (np.asarray(a, float) for a in (d, v, h))
+    j = np.asarray(j, int)
+    g = np.array([np.atleast_1d(np.asarray(x, float)) for x in g])
+    k = g.shape[1]
+    G = np.zeros((len(d), k + n_sensors))
+    G[:, :k] = g
+    G[np.arange(len(d)), k + j] = h
     G = G[:, np.any(G != 0, axis=0)]
     Vd = d / v
     u = G.T @ Vd
@@ -342,6 +365,7 @@ def judge(prob, runs, preds, budget, f1_hz, alpha=ALPHA_FAMILY, e_g=None):
     As = np.zeros(ns)
     dyn = [[] for _ in range(ns)]
     dvg = [[] for _ in range(ns)]
+    nus = _loadings(e_g, budget)
     for r in runs:
         P = preds[r.id][r.fit0:]
         R = r.Y[r.fit0:] - r.zero[None, :] - P
@@ -353,7 +377,7 @@ def judge(prob, runs, preds, budget, f1_hz, alpha=ALPHA_FAMILY, e_g=None):
             dv = _energy_term(prob, j, n, e_rec, e_mod, budget.dynamic[j],
                               sig[j] ** 2 * budget.band_noise[j])
             if dv is not None:
-                dvg[j].append((dv[0], dv[1], 0.0 if e_g is None else e_g[r.id][j], j,
+                dvg[j].append((dv[0], dv[1], [e[r.id][j] for e, _ in nus] or [0.0], j,
                                2 * budget.dynamic[j] * max(e_mod, 0.0)))
                 E[j] += 1
                 V[j] += 2
@@ -453,6 +477,7 @@ def _quad_form(prob, runs, preds, resid, budget, f1_hz, parts=None, e_g=None, fr
     total = 0.0
     shared = {}
     dvg = []
+    nus = _loadings(e_g, budget)
     for r in runs:
         P = preds[r.id][r.fit0:]
         R = resid[r.id][r.fit0:]
@@ -464,7 +489,7 @@ def _quad_form(prob, runs, preds, resid, budget, f1_hz, parts=None, e_g=None, fr
             dv = _energy_term(prob, j, n, e_rec, e_mod, budget.dynamic[j],
                               sig[j] ** 2 * budget.band_noise[j], e_cov)
             if dv is not None:
-                dvg.append((dv[0], dv[1], 0.0 if e_g is None else e_g[r.id][j], j,
+                dvg.append((dv[0], dv[1], [e[r.id][j] for e, _ in nus] or [0.0], j,
                             2 * budget.dynamic[j] * max(e_cov, 0.0)))
                 if parts is not None:
                     parts[(s.id, "dynamic")] = (parts.get((s.id, "dynamic"), 0.0)
@@ -499,7 +524,7 @@ def _quad_form(prob, runs, preds, resid, budget, f1_hz, parts=None, e_g=None, fr
     # budget, one SD of which moves the model's first frequency by budget.frequency and the
     # energies by the secants e_g)
     if freq is not None:
-        dvg.append((freq[0], freq[1], budget.frequency, 0, 0.0))
+        dvg.append((freq[0], freq[1], [f for _, f in nus] or [budget.frequency], 0, 0.0))
     q_dyn = _shared(dvg, len(sensors))
     if damp is not None:
         q_dyn += damp[0] ** 2 / damp[1]
@@ -535,7 +560,13 @@ def energy_frequency_secant(prob, runs, preds_at, budget, f1_hz):
     not a derivative: near a resonance of the axle spacing the energy is far from linear in
     the frequency."""
     bf = min(float(budget.frequency), 0.5)
-    hi, lo = preds_at(-2 * math.log1p(bf)), preds_at(-2 * math.log1p(-bf))
+    return energy_secant(prob, runs, preds_at(-2 * math.log1p(bf)),
+                         preds_at(-2 * math.log1p(-bf)), budget)
+
+
+def energy_secant(prob, runs, hi, lo, budget):
+    """Per run and sensor, half the difference of the dynamic band's energy on the span
+    between the predictions ``hi`` and ``lo`` (a nuisance one SD up and one SD down)."""
     band = budget.band_hz
     out = {}
     for r in runs:
@@ -549,6 +580,64 @@ def energy_frequency_secant(prob, runs, preds_at, budget, f1_hz):
             e[j] = 0.5 * (ee[0] - ee[1]) if all(np.isfinite(ee)) else 0.0
         out[r.id] = e
     return out
+
+
+def profiled_frequency(datum, b_f):
+    """The frequency nuisance profiled on the first-frequency datum (:func:`frequency_datum`):
+    the mass scale ``u`` (:func:`mass_scaled`) that moves the model's first frequency onto the
+    record's, ``u = 2 ln(1 - d)`` for the datum's residual ``d = (f_rec - f_m) / f_rec``
+    (``f_rec = f_m / (1 - d)``, and the frequencies move by ``exp(-u / 2)``); the
+    datum there (residual 0, the same variance); and the nuisance's prior cost there,
+    ``(d / b_f)^2`` (one frequency-budget SD moves the datum by ``b_f``).
+
+    The identification pins the frequency far more tightly than the budget (an SD of a few
+    tenths of a per cent against ``b_f`` of a few per cent), so the nuisance's best value is
+    where the datum is met; evaluating the model there, not by a secant about the unshifted
+    model, keeps a frequency gap of one or two budget SDs from being read as missing mass.
+    Returns ``(0, datum, 0)`` without a datum."""
+    if datum is None or not b_f > 0:
+        return 0.0, datum, 0.0
+    d = float(np.clip(datum[0], -0.5, 0.5))
+    return 2.0 * math.log1p(-d), (0.0, datum[1]), (d / b_f) ** 2
+
+
+def transverse_scaled(bridge, ln_factor):
+    """The bridge with its transverse members' stiffness (the deck's slab strips and the
+    diaphragms) times ``exp(ln_factor)``."""
+    t = bridge.transverse
+    return bridge.replace(transverse=dataclasses.replace(
+        t, stiffness_factor=t.stiffness_factor * math.exp(float(ln_factor))))
+
+
+def transverse_scaled_state(state, ln_factor):
+    """A model state on the bridge :func:`transverse_scaled` by ``exp(ln_factor)``."""
+    return dataclasses.replace(state, bridge=transverse_scaled(state.bridge, ln_factor),
+                               bkey=tuple(state.bkey) + (("transverse", round(float(ln_factor), 9)),))
+
+
+def transverse_nuisance(bridge, b_f, n_modes=3):
+    """The transverse stiffness as a nuisance of the dynamic data: its SD (a log factor) and
+    how far one SD moves the first frequency (relative).
+
+    A grillage idealises the deck's transverse stiffness (slab strips of an effective width,
+    diaphragms as beams), and with it the spacing of the torsional and transverse modes from
+    the bending ones; the frequency budget ``b_f`` (the first modes within a few per cent:
+    module docstring) is read as holding for each of the first ``n_modes`` modes, not only
+    for all together. The SD is thus the log factor that moves the most sensitive of them by
+    ``b_f``: ``b_f / max_k s_k``, ``s_k = d ln f_k / d ln k_t = phi_k^T K_t phi_k / (2
+    omega_k^2)`` (Rayleigh's quotient, mass-normalised shapes; ``K_t`` the transverse
+    members' stiffness), at most 1."""
+    from ..assembly import assemble
+    from ..modal import solve_modes
+    m0 = assemble(bridge)
+    Kt = assemble(transverse_scaled(bridge, math.log(2.0))).K - m0.K
+    modes = solve_modes(m0, n_modes)
+    w2 = (2 * np.pi * np.asarray(modes.frequencies_hz, float)) ** 2
+    phi = np.asarray(modes.shapes)
+    sk = np.array([phi[:, k] @ (Kt @ phi[:, k]) for k in range(phi.shape[1])]) / (2 * w2)
+    smax = float(np.max(np.abs(sk))) if len(sk) else 0.0
+    sd = min(b_f / smax, 1.0) if smax > 0 else 0.0
+    return sd, float(sk[0] * sd) if len(sk) else 0.0
 
 
 def frequency_datum(f_model_hz, f_base_hz, modal_record, modal_base):
@@ -597,7 +686,7 @@ def first_mode_damping(bridge) -> float:
 
 
 def evidence_beyond_budget(prob, runs, preds, preds_without, budget, f1_hz, freq=(None, None),
-                           e_g=None, damp=(None, None)):
+                           e_g=None, damp=(None, None), freq_cost=(0.0, 0.0)):
     """The chi-square a mechanism buys under the error model (module docstring): the
     quadratic form of the residual without it less that with it, both with the covariance
     around the model with it (``preds``), the first frequency a datum of each
@@ -609,10 +698,16 @@ def evidence_beyond_budget(prob, runs, preds, preds_without, budget, f1_hz, freq
     absorbed by the discrepancy (a grillage's idealisation does that); one that only moves the
     frequencies or the dynamic amplitude within their budgets buys little (added mass within
     about twice the frequency budget cannot be told from a grillage's mass idealisation); one
-    whose effect has a shape of its own keeps its evidence."""
+    whose effect has a shape of its own keeps its evidence.
+
+    With the frequency nuisance profiled (:func:`profiled_frequency`), ``preds`` and
+    ``preds_without`` are each model's predictions at its profiled mass scale, ``freq`` the
+    data there and ``freq_cost`` = (with, without) the nuisance's prior cost at each; the
+    evidence is then ``Q_without + cost_without - Q_with - cost_with``."""
     def resid(pp):
         return {r.id: r.Y - r.zero[None, :] - pp[r.id] for r in runs}
     return (_quad_form(prob, runs, preds, resid(preds_without), budget, f1_hz, e_g=e_g,
                        freq=freq[1], damp=damp[1])
             - _quad_form(prob, runs, preds, resid(preds), budget, f1_hz, e_g=e_g, freq=freq[0],
-                         damp=damp[0]))
+                         damp=damp[0])
+            + float(freq_cost[1]) - float(freq_cost[0]))

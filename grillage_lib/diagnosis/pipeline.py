@@ -464,6 +464,26 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         return out
 
     pb = preds_with(base, nuis_b)
+    if any(c.id == "damping" for c, _ in active):
+        # the damping ratio read from the decay, not from the time-domain fit, where it trades
+        # against the phase drift a frequency a few per cent off makes over the free vibration
+        # (budget.damping_datum: the identification's own bias cancels in the ratio)
+        md = MI.record_modes(prob, runs, pb, pb, f1)
+        zr, zb = ((md.get(k) or [None])[0] for k in ("record", "before"))
+        z_in = BG.first_mode_damping(b)
+        if zr and zb and (zr.get("zeta") or 0) > 0 and (zb.get("zeta") or 0) > 0 and z_in > 0:
+            n_ = next(i for i, (c, _) in enumerate(active) if c.id == "damping")
+            ratio = b.damping.ratio * zr["zeta"] / zb["zeta"]
+            sd_ln = math.hypot((zr.get("zeta_sd") or 0.0) / zr["zeta"],
+                               (zb.get("zeta_sd") or 0.0) / zb["zeta"])
+            x_new = np.array([math.log(max(ratio, 1e-4))])
+            active[n_] = (active[n_][0], x_new)
+            final.x[n_] = x_new
+            if final.sd:
+                final.sd[n_] = np.array([sd_ln])
+                final.sd_parts = None
+            st_final = MM.realise(ctx, active)
+            log(f"  damping ratio from the decay: {ratio:.4f} (ln SD {sd_ln:.3f})")
     pa = preds_with(st_final, nuis_a)
     fit = {
         "calibration": {"runs": [r.id for r in cal], "before": metrics(prob, cal, pb),
@@ -494,26 +514,74 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     mrec = (modal.get("record") or [None])[0]
     mbase = (modal.get("before") or [None])[0]
     f_base = fw.first_frequency(b, base.bkey)
-    esd_a = BG.energy_frequency_secant(prob, runs, preds_at(st_final, nuis_a), bud, f1)
-    esd_b = BG.energy_frequency_secant(prob, runs, preds_at(base, nuis_b), bud, f1)
-    f_with = BG.frequency_datum(fw.first_frequency(st_final.bridge, st_final.bkey), f_base,
-                                mrec, mbase)
+    t_sd, t_f1 = BG.transverse_nuisance(b, bud.frequency)
+
+    def secants(state, store):
+        """The shared dynamic nuisances' energy secants about a model: the frequency's and
+        the transverse stiffness's (budget.transverse_nuisance)."""
+        out = [(BG.energy_frequency_secant(prob, runs, preds_at(state, store), bud, f1),
+                bud.frequency)]
+        if t_sd > 0:
+            hi, lo = (preds_with(BG.transverse_scaled_state(state, v), store)
+                      for v in (t_sd, -t_sd))
+            out.append((BG.energy_secant(prob, runs, hi, lo, bud), t_f1))
+        return out
+
+    esd_a = secants(st_final, nuis_a)
+    esd_b = secants(base, nuis_b)
     z_base = BG.first_mode_damping(b)
     z_with = BG.damping_datum(BG.first_mode_damping(st_final.bridge), z_base, mrec, mbase)
+
+    def profiled(state, store):
+        """A model's predictions with the frequency nuisance profiled on the first-frequency
+        datum (budget.profiled_frequency), the datum there and the nuisance's prior cost."""
+        fd = BG.frequency_datum(fw.first_frequency(state.bridge, state.bkey), f_base, mrec, mbase)
+        u, fd_p, cost = BG.profiled_frequency(fd, bud.frequency)
+        st_u = BG.mass_scaled_state(state, u) if u else state
+        return preds_with(st_u, store), fd_p, cost
+
+    def f1_read(state):
+        """A model's first frequency read through the identification (as the report's
+        modal entries), for the frequency test (budget.frequency_inside)."""
+        if not mbase or mbase.get("f_hz") is None:
+            return None
+        return dict(mbase, f_hz=mbase["f_hz"] * fw.first_frequency(state.bridge, state.bkey)
+                    / f_base)
+
+    pa_p, f_with, cost_with = profiled(st_final, nuis_a)
+    f_in_with = BG.frequency_inside(mrec, f1_read(st_final), bud)[0]
     material = {}
     for c, _ in active:
         st_wo = MM.realise(ctx, [(cc, xx) for cc, xx in active if cc is not c])
-        p_wo = preds_with(st_wo, nuis_a)
-        f_wo = BG.frequency_datum(fw.first_frequency(st_wo.bridge, st_wo.bkey), f_base,
-                                  mrec, mbase)
+        p_wo, f_wo, cost_wo = profiled(st_wo, nuis_a)
         z_wo = BG.damping_datum(BG.first_mode_damping(st_wo.bridge), z_base, mrec, mbase)
-        ev = BG.evidence_beyond_budget(prob, cal, pa, p_wo, bud, f1, (f_with, f_wo), esd_a,
-                                       (z_with, z_wo))
-        material[c.label] = (ev, scr.penalty(c), ev > scr.penalty(c))
-        log(f"  evidence beyond the budget of {c.label}: {ev:.1f} (penalty {scr.penalty(c):.1f})")
-    verdict, budget_rep, _outside0 = materiality(prob, runs, pb, pa, bud, f1, modal, fit,
-                                              any(v[2] for v in material.values()),
-                                              (esd_b, esd_a))
+        ev = BG.evidence_beyond_budget(prob, cal, pa_p, p_wo, bud, f1, (f_with, f_wo), esd_a,
+                                       (z_with, z_wo), (cost_with, cost_wo))
+        # material also when the model without it is falsified on the first frequency (outside
+        # the frequency budget) and the model with it is not: the profiled nuisance prices a
+        # gap by its prior alone, the frequency test by where it lies
+        f_out_wo = f_in_with and not BG.frequency_inside(mrec, f1_read(st_wo), bud)[0]
+        material[c.label] = (ev, scr.penalty(c), ev > scr.penalty(c) or f_out_wo)
+        log(f"  evidence beyond the budget of {c.label}: {ev:.1f} (penalty {scr.penalty(c):.1f})"
+            + ("; without it the first frequency is outside its budget" if f_out_wo else ""))
+    # the budget test of the engineer's model and of the named model (the material mechanisms
+    # only: a fitted mechanism the budget absorbs is not named, so the verdict does not rest
+    # on it), each with the frequency nuisance profiled; the frequency itself is judged on
+    # its own (budget.frequency_inside)
+    pb_p = profiled(base, nuis_b)[0]
+    named = [(c, x) for c, x in active if material[c.label][2]]
+    f_named = None
+    if not named:
+        pn_p = pb_p
+    elif len(named) == len(active):
+        pn_p = pa_p
+    else:
+        st_n = MM.realise(ctx, named)
+        pn_p = profiled(st_n, nuis_a)[0]
+        f_named = f1_read(st_n)
+    verdict, budget_rep, _outside0 = materiality(prob, runs, pb_p, pn_p, bud, f1, modal, fit,
+                                              bool(named), (esd_b, esd_a if named else esd_b),
+                                              f_named)
     mp = magnitude_phase_rows(runs, sensors, pb, pa)
     timing["show_s"] = time.perf_counter() - t0
 
@@ -578,6 +646,13 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     if verdict == "unexplained" and mech_out:
         partial = mech_out
         mech_out = []
+    elif verdict == "no_missing_physics" and mech_out:
+        within_budget = mech_out
+        mech_out = []
+        ctx.notes.append("fitted and material, but not bringing every sensor inside the "
+                         "budget (or not improving the held-out fit) where the engineer's "
+                         "model is inside on every sensor, not named: "
+                         + ", ".join(m["id"] for m in within_budget))
     else:
         # a mechanism whose effect the budget's discrepancy absorbs (it mostly scales the
         # prediction within what the model's idealisation allows) is not named
@@ -627,7 +702,8 @@ def effect_of(prob, runs, fr, cand):
     return worst, where
 
 
-def materiality(prob, runs, pb, pa, bud, f1, modal, fit, any_active, e_g=(None, None)):
+def materiality(prob, runs, pb, pa, bud, f1, modal, fit, any_active, e_g=(None, None),
+                f_after=None):
     """The verdict on materiality (budget.py for the test):
 
     * ``no_missing_physics``: no fitted mechanism is material beyond the budget
@@ -638,19 +714,31 @@ def materiality(prob, runs, pb, pa, bud, f1, modal, fit, any_active, e_g=(None, 
       held out);
     * ``unexplained``: what remains is significant and larger than the budget on some sensor.
 
+    Where material mechanisms do not bring every sensor inside (or the held-out fit does not
+    improve) but the engineer's model is inside on every sensor and its frequency, the verdict
+    is ``no_missing_physics``: the mechanisms are contradicted on the sensors they put outside.
+
+    ``pb`` and ``pa`` are the predictions the sensors are judged on (the engineer's model and
+    the named model, each with its frequency nuisance profiled); ``f_after`` the named model's
+    first frequency where it is not the diagnosed model's of ``modal``.
+
     Returns (verdict, the report's ``budget``, ids outside before)."""
     from . import budget as BG
     jb = BG.judge(prob, runs, pb, bud, f1, e_g=e_g[0])
     ja = BG.judge(prob, runs, pa, bud, f1, e_g=e_g[1])
     rec = (modal.get("record") or [None])[0]
     fb_in, fb_mis, f_lim = BG.frequency_inside(rec, (modal.get("before") or [None])[0], bud)
-    fa_in, fa_mis, _ = BG.frequency_inside(rec, (modal.get("after") or [None])[0], bud)
+    fa_in, fa_mis, _ = BG.frequency_inside(
+        rec, f_after if f_after is not None else (modal.get("after") or [None])[0], bud)
     inside_b = fb_in and not any(v["outside"] for v in jb.values())
     inside_a = fa_in and not any(v["outside"] for v in ja.values())
     blk = fit["heldout"] if fit["heldout"].get("before") else fit["calibration"]
     improves = blk["after"]["rms"] < blk["before"]["rms"]
     if any_active:
-        verdict = "missing_physics" if (inside_a and improves) else "unexplained"
+        # mechanisms that leave a sensor outside the budget the engineer's model is inside
+        # on every sensor are contradicted there: the engineer's model stands
+        verdict = ("missing_physics" if (inside_a and improves) else
+                   "no_missing_physics" if inside_b else "unexplained")
     else:
         verdict = "no_missing_physics" if inside_b else "unexplained"
     rep = bud.report()
