@@ -449,16 +449,22 @@ else:
 #
 # The diagnosis judges these gaps with one error model for its budget test and for a
 # mechanism's evidence (the method page, section 5): the quasi-static waveform with the budget
-# as a scale common to all runs and per crossing, the dynamic band as each run's energy with a
-# frequency nuisance shared by all runs, the first frequency and damping ratio as data. On the
-# 45 ft bridge's null case the engineer's model is inside the budget on every sensor and on
-# its first frequency (4.7 % off against a limit of 9.9 %), but added mass fitted to the
-# frequency (15 psf) keeps an evidence of 11.2 against a penalty of 10.1, so it is named:
-# a marginal call. On the 120 ft bridge two accelerometers' energy on the span is outside the
-# budget. On the 80 ft skewed bridge the engineer's model is inside the budget everywhere, but
-# the selection, which ranks candidates by the noise-only chi-square, takes three mechanisms
-# (added mass, diaphragm stiffness, girder damage) and the fitted model ends outside on the
-# gauge 3 ft from a bearing and on one accelerometer (the method page, section 7).
+# as a scale common to all runs and per crossing, the dynamic band as each run's energy with
+# shared frequency and transverse-stiffness nuisances, the first frequency and damping ratio
+# as data; each model is judged with its frequency nuisance profiled on the record's
+# identified first frequency. On the 45 ft and the 80 ft skewed bridges' null cases the
+# engineer's model is inside the budget on every sensor and on its first frequency (4.7 and
+# 4.8 % off against limits of 9.9 and 10.8 %), and no fitted mechanism is named. Added mass
+# fitted to the frequency is not material (evidence -15 and -36 against penalties of 10): the
+# profiled nuisance already moves the frequency, at its prior cost. On the 80 ft bridge the
+# diaphragm stiffness and girder damage the noise-only selection takes are material (evidence
+# 48.5 and 23.7) but leave a sensor outside a budget the engineer's model is inside, so the
+# engineer's model stands. (With the secant frequency term of the previous version the 45 ft
+# case named 15 psf of added mass, evidence 11.2 against 10.1.) On the
+# 120 ft bridge two accelerometers' energy on the span is outside the budget: their
+# Sprague-Geers magnitude error changes sign from run to run (+0.4 to -0.3), the signature of
+# the vehicle's excitation of each crossing, which the 10 % amplitude allowance does not
+# cover (the method page, section 7).
 
 # %%
 def load_module(name, path):

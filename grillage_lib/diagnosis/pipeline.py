@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import time
 import warnings
@@ -579,6 +580,36 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         st_n = MM.realise(ctx, named)
         pn_p = profiled(st_n, nuis_a)[0]
         f_named = f1_read(st_n)
+    # the named model falsified by the budget test while the engineer's model is too: the
+    # largest set of its mechanisms whose model is not (error-domain falsification, Goulet and
+    # Smith 2013: of the candidate models, keep those the data do not falsify), ties by the
+    # sum of Q / E[Q] over sensors. Where the engineer's model is not falsified it stands
+    # (materiality: no_missing_physics) and no subset is sought.
+    demoted = []
+
+    def falsified(p_s, f_s, e_g=esd_a):
+        j = BG.judge(prob, runs, p_s, bud, f1, e_g=e_g)
+        f_in = BG.frequency_inside(mrec, f_s, bud)[0] if f_s is not None else True
+        return (not f_in or any(v["outside"] for v in j.values()),
+                sum(v["Q"] / max(v["expected"], 1e-300) for v in j.values()))
+
+    if len(named) >= 2 and falsified(pb_p, mbase, esd_b)[0]:
+        bad, _ = falsified(pn_p, f_named if f_named is not None else f1_read(st_final))
+        for k in range(len(named) - 1, 0, -1) if bad else ():
+            options = []
+            for sub in itertools.combinations(range(len(named)), k):
+                st_s = MM.realise(ctx, [named[i] for i in sub])
+                p_s = profiled(st_s, nuis_a)[0]
+                f_s = f1_read(st_s)
+                out_s, q_s = falsified(p_s, f_s)
+                if not out_s:
+                    options.append((q_s, sub, p_s, f_s))
+            if options:
+                _, sub, pn_p, f_named = min(options, key=lambda o: o[0])
+                demoted = [c.label for i, (c, _) in enumerate(named) if i not in sub]
+                named = [named[i] for i in sub]
+                log("  falsified together, not named: " + ", ".join(demoted))
+                break
     verdict, budget_rep, _outside0 = materiality(prob, runs, pb_p, pn_p, bud, f1, modal, fit,
                                               bool(named), (esd_b, esd_a if named else esd_b),
                                               f_named)
@@ -649,18 +680,31 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     elif verdict == "no_missing_physics" and mech_out:
         within_budget = mech_out
         mech_out = []
-        ctx.notes.append("fitted and material, but not bringing every sensor inside the "
-                         "budget (or not improving the held-out fit) where the engineer's "
-                         "model is inside on every sensor, not named: "
-                         + ", ".join(m["id"] for m in within_budget))
+        absorbed = [m["id"] for m in within_budget if not m["evidence_beyond_budget"]["material"]]
+        contradicted = [m["id"] for m in within_budget if m["evidence_beyond_budget"]["material"]]
+        if absorbed:
+            ctx.notes.append("fitted but within the model-form budget, not named: "
+                             + ", ".join(absorbed))
+        if contradicted:
+            ctx.notes.append("fitted and material, but not bringing every sensor inside the "
+                             "budget (or not improving the held-out fit) where the engineer's "
+                             "model is inside on every sensor, not named: "
+                             + ", ".join(contradicted))
     else:
         # a mechanism whose effect the budget's discrepancy absorbs (it mostly scales the
         # prediction within what the model's idealisation allows) is not named
         within_budget = [m for m in mech_out if not m["evidence_beyond_budget"]["material"]]
-        mech_out = [m for m in mech_out if m["evidence_beyond_budget"]["material"]]
+        dem = [m for m in mech_out if m["label"] in demoted]
+        mech_out = [m for m in mech_out if m["evidence_beyond_budget"]["material"]
+                    and m["label"] not in demoted]
         if within_budget:
             ctx.notes.append("fitted but within the model-form budget, not named: "
                              + ", ".join(m["id"] for m in within_budget))
+        if dem:
+            ctx.notes.append("material alone, but the model with it is outside the budget where "
+                             "the model with the named mechanisms only is inside, not named: "
+                             + ", ".join(m["id"] for m in dem))
+            within_budget = within_budget + dem
 
     timing["total_s"] = time.perf_counter() - t_start
     result = DiagnosisResult(
