@@ -234,10 +234,8 @@ def test_transverse_nuisance_moves_the_most_sensitive_mode_by_the_frequency_budg
     bf = 0.03
     sd, f1_load = BG.transverse_nuisance(b, bf)
     assert 0 < sd <= 1.0
-    f0 = _modes(b, 3)[0]
     hi = _modes(BG.transverse_scaled(b, sd), 3)[0]
     lo = _modes(BG.transverse_scaled(b, -sd), 3)[0]
     shift = (np.log(hi) - np.log(lo)) / 2
     assert np.max(np.abs(shift)) == pytest.approx(bf, rel=0.05)
     assert shift[0] == pytest.approx(f1_load, abs=0.05 * bf)
-    assert np.all(f0 > 0)

@@ -309,7 +309,7 @@ def _loadings(e_g, budget):
     """The shared dynamic nuisances as ``[(secants, first-frequency loading)]``: ``e_g`` is
     None, one dict of energy secants (:func:`energy_frequency_secant`, the frequency
     nuisance, which moves the first frequency by ``budget.frequency``) or a list of such
-    pairs (:func:`shared_nuisances`)."""
+    pairs (the frequency's and the transverse stiffness's, as the diagnosis builds them)."""
     if e_g is None:
         return []
     if isinstance(e_g, dict):
@@ -603,7 +603,8 @@ def profiled_frequency(datum, b_f):
 
 def transverse_scaled(bridge, ln_factor):
     """The bridge with its transverse members' stiffness (the deck's slab strips and the
-    diaphragms) times ``exp(ln_factor)``."""
+    diaphragms) times ``exp(ln_factor)`` (also the ``diaphragm_stiffness`` mechanism's
+    realisation)."""
     t = bridge.transverse
     return bridge.replace(transverse=dataclasses.replace(
         t, stiffness_factor=t.stiffness_factor * math.exp(float(ln_factor))))

@@ -345,9 +345,8 @@ def realise(ctx: Context, active) -> State:
                   for g, wk in zip(b.girders, w)]
             b = b.replace(girders=tuple(gs))
         elif mid == "diaphragm_stiffness":
-            t = b.transverse
-            b = b.replace(transverse=dc_replace(t, stiffness_factor=t.stiffness_factor
-                                                * math.exp(float(x[0]))))
+            from .budget import transverse_scaled
+            b = transverse_scaled(b, float(x[0]))
         elif mid == "damping":
             d = b.damping
             b = b.replace(damping=Damping(d.model, float(math.exp(x[0])), d.modes))
