@@ -419,43 +419,10 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         r_cur = np.concatenate([prob.whitened(r, pc[r.id]).ravel() for r in cal])
     timing["selection_s"] = time.perf_counter() - t0
 
-    # ---------------------------------------------------------------- model: final fit
-    t0 = time.perf_counter()
-    if any(c.id == "girder_damage" for c, _ in active):
-        current = scr.refine_damage(fitter, current, log=log)
-        current.apply(cal)
-        active = [(c, x) for (c, _), x in zip(current.active, current.x)]
-    if active:
-        final = fitter.fit(active, max_nfev=8, with_sd=True, kinematic=True,
-                           frequency_sd=bud.frequency)
-        final.apply(cal)
-        active = [(c, x) for (c, _), x in zip(final.active, final.x)]
-    else:
-        final = current
-    st_final = MM.realise(ctx, active)
-    timing["final_fit_s"] = time.perf_counter() - t0
-
-    # ---------------------------------------------------------------- show
-    t0 = time.perf_counter()
-    # nuisances under each model: the calibration runs' from the fits; the held-out runs'
-    # (arrival, blank speed and path, speed and path within the notes' precision) estimated
-    # from their records under each model, as for any run
-    nuis_a = {r.id: (r.arrival, r.dspeed, r.dlane, r.speed, r.lane) for r in cal}
-    nuis_b = {r.id: base_fit.nuis[r.id] + (r.speed, r.lane) for r in cal}
-    for r in hold:
-        keep = (r.arrival, r.dspeed, r.dlane, r.speed, r.lane)
-        nuis_b[r.id] = nuis0[r.id] + (r.speed, r.lane)        # located under the base model
-        if active:
-            if r.speed_blank:
-                prob.search_blank(st_final, r, "speed", local=True)
-            if r.lane_blank:
-                prob.search_blank(st_final, r, "lane", local=True)
-            r.arrival, _ = prob.fit_arrival(st_final, r)
-            prob.refine_kinematics(st_final, r)
-        nuis_a[r.id] = (r.arrival, r.dspeed, r.dlane, r.speed, r.lane)
-        r.arrival, r.dspeed, r.dlane, r.speed, r.lane = keep
-
+    # ---------------------------------------------------------------- the error model's helpers
     def preds_with(state, store):
+        """Predictions of ``state`` over every run with each run's nuisances (arrival, blank
+        speed and path, speed and path) from ``store``."""
         out = {}
         for r in runs:
             keep = (r.arrival, r.dspeed, r.dlane, r.speed, r.lane)
@@ -464,58 +431,17 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
             r.arrival, r.dspeed, r.dlane, r.speed, r.lane = keep
         return out
 
-    pb = preds_with(base, nuis_b)
-    if any(c.id == "damping" for c, _ in active):
-        # the damping ratio read from the decay, not from the time-domain fit, where it trades
-        # against the phase drift a frequency a few per cent off makes over the free vibration
-        # (budget.damping_datum: the identification's own bias cancels in the ratio)
-        md = MI.record_modes(prob, runs, pb, pb, f1)
-        zr, zb = ((md.get(k) or [None])[0] for k in ("record", "before"))
-        z_in = BG.first_mode_damping(b)
-        if zr and zb and (zr.get("zeta") or 0) > 0 and (zb.get("zeta") or 0) > 0 and z_in > 0:
-            n_ = next(i for i, (c, _) in enumerate(active) if c.id == "damping")
-            ratio = b.damping.ratio * zr["zeta"] / zb["zeta"]
-            sd_ln = math.hypot((zr.get("zeta_sd") or 0.0) / zr["zeta"],
-                               (zb.get("zeta_sd") or 0.0) / zb["zeta"])
-            x_new = np.array([math.log(max(ratio, 1e-4))])
-            active[n_] = (active[n_][0], x_new)
-            final.x[n_] = x_new
-            if final.sd:
-                final.sd[n_] = np.array([sd_ln])
-                final.sd_parts = None
-            st_final = MM.realise(ctx, active)
-            log(f"  damping ratio from the decay: {ratio:.4f} (ln SD {sd_ln:.3f})")
-    pa = preds_with(st_final, nuis_a)
-    fit = {
-        "calibration": {"runs": [r.id for r in cal], "before": metrics(prob, cal, pb),
-                        "after": metrics(prob, cal, pa)},
-        "heldout": {"runs": [r.id for r in hold], "before": metrics(prob, hold, pb) if hold else {},
-                    "after": metrics(prob, hold, pa) if hold else {}},
-    }
-    ok_before, worst_before = consistency(prob, runs, pb)
-    extra = None
-    if any(c.id in PRIOR_BASED for c, _ in active):
-        # a mechanism resting on priors (quarter-vehicle masses and tires, the joint's
-        # shape) reproduces its own effect to about EPS_PRIOR: that share is allowed
-        st_wo = MM.realise(ctx, [(c, x) for c, x in active if c.id not in PRIOR_BASED])
-        pwo = preds_with(st_wo, nuis_a)
-        extra = {rid: (EPS_PRIOR * (pa[rid] - pwo[rid])) ** 2 for rid in pa}
-    ok_after, worst_after = consistency(prob, runs, pa, extra_var=extra)
-    cells1 = residual_cells(runs, residuals(pa, runs), sensors, noise, f_qs)
-    modal = MI.record_modes(prob, runs, pb, pa, f1)
-    # each named mechanism's evidence beyond the budget: the chi-square its effect buys when
-    # the residual's covariance holds the budget's discrepancy as well as the noise
-    # (the first frequency a datum of its own, sharing the frequency budget with the dynamic
-    # data: budget.frequency_datum, budget.energy_frequency_secant)
+    f_base = fw.first_frequency(b, base.bkey)
+    t_sd, t_f1 = BG.transverse_nuisance(b, bud.frequency)
+    z_base = BG.first_mode_damping(b)
+    # the first mode identified from the records and from the engineer's model (each pass of
+    # the show phase sets it from its own identification)
+    modal_ref = {"record": None, "before": None}
+
     def preds_at(state, store):
         def at(u):
             return preds_with(BG.mass_scaled_state(state, u), store)
         return at
-
-    mrec = (modal.get("record") or [None])[0]
-    mbase = (modal.get("before") or [None])[0]
-    f_base = fw.first_frequency(b, base.bkey)
-    t_sd, t_f1 = BG.transverse_nuisance(b, bud.frequency)
 
     def secants(state, store):
         """The shared dynamic nuisances' energy secants about a model: the frequency's and
@@ -528,15 +454,11 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
             out.append((BG.energy_secant(prob, runs, hi, lo, bud), t_f1))
         return out
 
-    esd_a = secants(st_final, nuis_a)
-    esd_b = secants(base, nuis_b)
-    z_base = BG.first_mode_damping(b)
-    z_with = BG.damping_datum(BG.first_mode_damping(st_final.bridge), z_base, mrec, mbase)
-
     def profiled(state, store):
         """A model's predictions with the frequency nuisance profiled on the first-frequency
         datum (budget.profiled_frequency), the datum there and the nuisance's prior cost."""
-        fd = BG.frequency_datum(fw.first_frequency(state.bridge, state.bkey), f_base, mrec, mbase)
+        fd = BG.frequency_datum(fw.first_frequency(state.bridge, state.bkey), f_base,
+                                modal_ref["record"], modal_ref["before"])
         u, fd_p, cost = BG.profiled_frequency(fd, bud.frequency)
         st_u = BG.mass_scaled_state(state, u) if u else state
         return preds_with(st_u, store), fd_p, cost
@@ -544,136 +466,253 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     def f1_read(state):
         """A model's first frequency read through the identification (as the report's
         modal entries), for the frequency test (budget.frequency_inside)."""
-        if not mbase or mbase.get("f_hz") is None:
+        mb = modal_ref["before"]
+        if not mb or mb.get("f_hz") is None:
             return None
-        return dict(mbase, f_hz=mbase["f_hz"] * fw.first_frequency(state.bridge, state.bkey)
-                    / f_base)
+        return dict(mb, f_hz=mb["f_hz"] * fw.first_frequency(state.bridge, state.bkey) / f_base)
 
-    pa_p, f_with, cost_with = profiled(st_final, nuis_a)
-    f_in_with = BG.frequency_inside(mrec, f1_read(st_final), bud)[0]
-    material = {}
-    for c, _ in active:
-        st_wo = MM.realise(ctx, [(cc, xx) for cc, xx in active if cc is not c])
-        p_wo, f_wo, cost_wo = profiled(st_wo, nuis_a)
-        z_wo = BG.damping_datum(BG.first_mode_damping(st_wo.bridge), z_base, mrec, mbase)
-        ev = BG.evidence_beyond_budget(prob, cal, pa_p, p_wo, bud, f1, (f_with, f_wo), esd_a,
-                                       (z_with, z_wo), (cost_with, cost_wo))
-        # material also when the model without it is falsified on the first frequency (outside
-        # the frequency budget) and the model with it is not: the profiled nuisance prices a
-        # gap by its prior alone, the frequency test by where it lies
-        f_out_wo = f_in_with and not BG.frequency_inside(mrec, f1_read(st_wo), bud)[0]
-        material[c.label] = (ev, scr.penalty(c), ev > scr.penalty(c) or f_out_wo)
-        log(f"  evidence beyond the budget of {c.label}: {ev:.1f} (penalty {scr.penalty(c):.1f})"
-            + ("; without it the first frequency is outside its budget" if f_out_wo else ""))
-    # the budget test of the engineer's model and of the named model (the material mechanisms
-    # only: a fitted mechanism the budget absorbs is not named, so the verdict does not rest
-    # on it), each with the frequency nuisance profiled; the frequency itself is judged on
-    # its own (budget.frequency_inside)
-    pb_p = profiled(base, nuis_b)[0]
-    named = [(c, x) for c, x in active if material[c.label][2]]
-    f_named = None
-    if not named:
-        pn_p = pb_p
-    elif len(named) == len(active):
-        pn_p = pa_p
-    else:
-        st_n = MM.realise(ctx, named)
-        pn_p = profiled(st_n, nuis_a)[0]
-        f_named = f1_read(st_n)
-    # the named model falsified by the budget test while the engineer's model is too: the
-    # largest set of its mechanisms whose model is not (error-domain falsification, Goulet and
-    # Smith 2013: of the candidate models, keep those the data do not falsify), ties by the
-    # sum of Q / E[Q] over sensors. Where the engineer's model is not falsified it stands
-    # (materiality: no_missing_physics) and no subset is sought.
-    demoted = []
+    # ---------------------------------------------------------------- model: final fit
+    t0 = time.perf_counter()
+    if any(c.id == "girder_damage" for c, _ in active):
+        current = scr.refine_damage(fitter, current, log=log)
+        current.apply(cal)
+        active = [(c, x) for (c, _), x in zip(current.active, current.x)]
+    first = None              # the first pass, where the named model is refitted
+    for pass_ in range(2):
+        if active:
+            final = fitter.fit(active, max_nfev=8, with_sd=True, kinematic=True,
+                               frequency_sd=bud.frequency)
+            final.apply(cal)
+            active = [(c, x) for (c, _), x in zip(final.active, final.x)]
+        else:
+            final = current
+        st_final = MM.realise(ctx, active)
+        timing["final_fit_s"] = time.perf_counter() - t0
 
-    def falsified(p_s, f_s, e_g=esd_a):
-        j = BG.judge(prob, runs, p_s, bud, f1, e_g=e_g)
-        f_in = BG.frequency_inside(mrec, f_s, bud)[0] if f_s is not None else True
-        return (not f_in or any(v["outside"] for v in j.values()),
-                sum(v["Q"] / max(v["expected"], 1e-300) for v in j.values()))
+        # ---------------------------------------------------------------- show
+        t0 = time.perf_counter()
+        # nuisances under each model: the calibration runs' from the fits; the held-out runs'
+        # (arrival, blank speed and path, speed and path within the notes' precision) estimated
+        # from their records under each model, as for any run
+        nuis_a = {r.id: (r.arrival, r.dspeed, r.dlane, r.speed, r.lane) for r in cal}
+        nuis_b = {r.id: base_fit.nuis[r.id] + (r.speed, r.lane) for r in cal}
+        for r in hold:
+            keep = (r.arrival, r.dspeed, r.dlane, r.speed, r.lane)
+            nuis_b[r.id] = nuis0[r.id] + (r.speed, r.lane)        # located under the base model
+            if active:
+                if r.speed_blank:
+                    prob.search_blank(st_final, r, "speed", local=True)
+                if r.lane_blank:
+                    prob.search_blank(st_final, r, "lane", local=True)
+                r.arrival, _ = prob.fit_arrival(st_final, r)
+                prob.refine_kinematics(st_final, r)
+            nuis_a[r.id] = (r.arrival, r.dspeed, r.dlane, r.speed, r.lane)
+            r.arrival, r.dspeed, r.dlane, r.speed, r.lane = keep
 
-    if len(named) >= 2 and falsified(pb_p, mbase, esd_b)[0]:
-        bad, _ = falsified(pn_p, f_named if f_named is not None else f1_read(st_final))
-        for k in range(len(named) - 1, 0, -1) if bad else ():
-            options = []
-            for sub in itertools.combinations(range(len(named)), k):
-                st_s = MM.realise(ctx, [named[i] for i in sub])
-                p_s = profiled(st_s, nuis_a)[0]
-                f_s = f1_read(st_s)
-                out_s, q_s = falsified(p_s, f_s)
-                if not out_s:
-                    options.append((q_s, sub, p_s, f_s))
-            if options:
-                _, sub, pn_p, f_named = min(options, key=lambda o: o[0])
-                demoted = [c.label for i, (c, _) in enumerate(named) if i not in sub]
-                named = [named[i] for i in sub]
-                log("  falsified together, not named: " + ", ".join(demoted))
-                break
-    verdict, budget_rep, _outside0 = materiality(prob, runs, pb_p, pn_p, bud, f1, modal, fit,
-                                              bool(named), (esd_b, esd_a if named else esd_b),
-                                              f_named)
-    mp = magnitude_phase_rows(runs, sensors, pb, pa)
-    timing["show_s"] = time.perf_counter() - t0
+        pb = preds_with(base, nuis_b)
+        if any(c.id == "damping" for c, _ in active):
+            # the damping ratio read from the decay, not from the time-domain fit, where it trades
+            # against the phase drift a frequency a few per cent off makes over the free vibration
+            # (budget.damping_datum: the identification's own bias cancels in the ratio)
+            md = MI.record_modes(prob, runs, pb, pb, f1)
+            zr, zb = ((md.get(k) or [None])[0] for k in ("record", "before"))
+            z_in = BG.first_mode_damping(b)
+            if zr and zb and (zr.get("zeta") or 0) > 0 and (zb.get("zeta") or 0) > 0 and z_in > 0:
+                n_ = next(i for i, (c, _) in enumerate(active) if c.id == "damping")
+                ratio = b.damping.ratio * zr["zeta"] / zb["zeta"]
+                sd_ln = math.hypot((zr.get("zeta_sd") or 0.0) / zr["zeta"],
+                                   (zb.get("zeta_sd") or 0.0) / zb["zeta"])
+                x_new = np.array([math.log(max(ratio, 1e-4))])
+                active[n_] = (active[n_][0], x_new)
+                final.x[n_] = x_new
+                if final.sd:
+                    final.sd[n_] = np.array([sd_ln])
+                    final.sd_parts = None
+                st_final = MM.realise(ctx, active)
+                log(f"  damping ratio from the decay: {ratio:.4f} (ln SD {sd_ln:.3f})")
+        pa = preds_with(st_final, nuis_a)
+        fit = {
+            "calibration": {"runs": [r.id for r in cal], "before": metrics(prob, cal, pb),
+                            "after": metrics(prob, cal, pa)},
+            "heldout": {"runs": [r.id for r in hold], "before": metrics(prob, hold, pb) if hold else {},
+                        "after": metrics(prob, hold, pa) if hold else {}},
+        }
+        ok_before, worst_before = consistency(prob, runs, pb)
+        extra = None
+        if any(c.id in PRIOR_BASED for c, _ in active):
+            # a mechanism resting on priors (quarter-vehicle masses and tires, the joint's
+            # shape) reproduces its own effect to about EPS_PRIOR: that share is allowed
+            st_wo = MM.realise(ctx, [(c, x) for c, x in active if c.id not in PRIOR_BASED])
+            pwo = preds_with(st_wo, nuis_a)
+            extra = {rid: (EPS_PRIOR * (pa[rid] - pwo[rid])) ** 2 for rid in pa}
+        ok_after, worst_after = consistency(prob, runs, pa, extra_var=extra)
+        cells1 = residual_cells(runs, residuals(pa, runs), sensors, noise, f_qs)
+        modal = MI.record_modes(prob, runs, pb, pa, f1)
+        # each named mechanism's evidence beyond the budget: the chi-square its effect buys when
+        # the residual's covariance holds the budget's discrepancy as well as the noise
+        # (the first frequency a datum of its own, sharing the frequency budget with the dynamic
+        # data: budget.frequency_datum, budget.energy_frequency_secant)
+        mrec = (modal.get("record") or [None])[0]
+        mbase = (modal.get("before") or [None])[0]
+        # from here on, the frequency and damping data are the final identification's
+        modal_ref.update(record=mrec, before=mbase)
+        esd_a = secants(st_final, nuis_a)
+        esd_b = secants(base, nuis_b)
+        z_with = BG.damping_datum(BG.first_mode_damping(st_final.bridge), z_base, mrec, mbase)
+
+        pa_p, f_with, cost_with = profiled(st_final, nuis_a)
+        f_in_with = BG.frequency_inside(mrec, f1_read(st_final), bud)[0]
+        material = {}
+        for c, _ in active:
+            st_wo = MM.realise(ctx, [(cc, xx) for cc, xx in active if cc is not c])
+            p_wo, f_wo, cost_wo = profiled(st_wo, nuis_a)
+            z_wo = BG.damping_datum(BG.first_mode_damping(st_wo.bridge), z_base, mrec, mbase)
+            ev = BG.evidence_beyond_budget(prob, cal, pa_p, p_wo, bud, f1, (f_with, f_wo), esd_a,
+                                           (z_with, z_wo), (cost_with, cost_wo))
+            # material also when the model without it is falsified on the first frequency (outside
+            # the frequency budget) and the model with it is not: the profiled nuisance prices a
+            # gap by its prior alone, the frequency test by where it lies
+            f_out_wo = f_in_with and not BG.frequency_inside(mrec, f1_read(st_wo), bud)[0]
+            material[c.label] = (ev, scr.penalty(c), ev > scr.penalty(c) or f_out_wo)
+            log(f"  evidence beyond the budget of {c.label}: {ev:.1f} (penalty {scr.penalty(c):.1f})"
+                + ("; without it the first frequency is outside its budget" if f_out_wo else ""))
+        # the budget test of the engineer's model and of the named model (the material mechanisms
+        # only: a fitted mechanism the budget absorbs is not named, so the verdict does not rest
+        # on it), each with the frequency nuisance profiled; the frequency itself is judged on
+        # its own (budget.frequency_inside)
+        pb_p = profiled(base, nuis_b)[0]
+        named = [(c, x) for c, x in active if material[c.label][2]]
+        f_named = None
+        if not named:
+            pn_p = pb_p
+        elif len(named) == len(active):
+            pn_p = pa_p
+        else:
+            st_n = MM.realise(ctx, named)
+            pn_p = profiled(st_n, nuis_a)[0]
+            f_named = f1_read(st_n)
+        # the named model falsified by the budget test while the engineer's model is too: the
+        # largest set of its mechanisms whose model is not (error-domain falsification, Goulet and
+        # Smith 2013: of the candidate models, keep those the data do not falsify), ties by the
+        # sum of Q / E[Q] over sensors. Where the engineer's model is not falsified it stands
+        # (materiality: no_missing_physics) and no subset is sought.
+        demoted = []
+
+        def falsified(p_s, f_s, e_g=esd_a):
+            j = BG.judge(prob, runs, p_s, bud, f1, e_g=e_g)
+            f_in = BG.frequency_inside(mrec, f_s, bud)[0] if f_s is not None else True
+            return (not f_in or any(v["outside"] for v in j.values()),
+                    sum(v["Q"] / max(v["expected"], 1e-300) for v in j.values()))
+
+        if len(named) >= 2 and falsified(pb_p, mbase, esd_b)[0]:
+            bad, _ = falsified(pn_p, f_named if f_named is not None else f1_read(st_final))
+            for k in range(len(named) - 1, 0, -1) if bad else ():
+                options = []
+                for sub in itertools.combinations(range(len(named)), k):
+                    st_s = MM.realise(ctx, [named[i] for i in sub])
+                    p_s = profiled(st_s, nuis_a)[0]
+                    f_s = f1_read(st_s)
+                    out_s, q_s = falsified(p_s, f_s)
+                    if not out_s:
+                        options.append((q_s, sub, p_s, f_s))
+                if options:
+                    _, sub, pn_p, f_named = min(options, key=lambda o: o[0])
+                    demoted = [c.label for i, (c, _) in enumerate(named) if i not in sub]
+                    named = [named[i] for i in sub]
+                    log("  falsified together, not named: " + ", ".join(demoted))
+                    break
+        verdict, budget_rep, _outside0 = materiality(prob, runs, pb_p, pn_p, bud, f1, modal, fit,
+                                                  bool(named), (esd_b, esd_a if named else esd_b),
+                                                  f_named)
+        mp = magnitude_phase_rows(runs, sensors, pb, pa)
+        timing["show_s"] = time.perf_counter() - t0
+        if pass_ or not named or len(named) == len(active):
+            break
+        # the named model is a subset of the fitted one (mechanisms the budget absorbs or
+        # falsified together): refit it alone and show and judge it again, so that the
+        # named values are not those fitted beside the mechanisms not named
+        log("  refit the named model: " + ", ".join(c.label for c, _ in named))
+        first = {"active": active, "final": final, "material": material,
+                 "named": {c.label for c, _ in named}}
+        active = list(named)
+        t0 = time.perf_counter()
 
     # ---------------------------------------------------------------- mechanisms for the report
-    mech_out = []
-    for n_, (c, x) in enumerate(active):
-        sd = final.sd[n_] if final.sd else None
-        extra = None
-        if c.id == "girder_damage":
-            # location and loss spread over the segments the refinement tried (the loss of a
-            # segment trades against its length where the gauges cannot tell them apart)
-            avg = scr.damage_spread(final.red_chi2)
-            if avg is not None:
-                extra = {"unc": {"x_start_ft": avg["x0"][1] / MM.FT,
-                                 "x_end_ft": avg["x1"][1] / MM.FT},
-                         "loss_spread": avg["loss"][1]}
-        params, unc = MM.report_parameters(c, x, sd, extra)
-        if c.id == "vehicle_interaction":
-            # reported as the fitted vehicle's body bounce mode (the coupled quarter vehicle)
-            veh = MM.sprung_version(next(iter(vehicles.values())), float(x[0]),
-                                    zeta_body=float(math.exp(x[1])))
-            f_mode = MM.body_frequency(veh)
-            if np.isfinite(f_mode):
-                ratio = f_mode / params["body_frequency_hz"]
-                params["body_frequency_hz"] = f_mode
-                if "body_frequency_hz" in unc:
-                    unc["body_frequency_hz"] *= ratio
-        if extra and "loss_spread" in extra:
-            unc["stiffness_loss"] = math.hypot(unc.get("stiffness_loss", 0.0), extra["loss_spread"])
-        h = next((h for h in history if h.get("accepted") == c.label), {})
-        units = ctx.sensors[c.choice["j"]].units if "j" in c.choice else ""
-        fmt = dict(params)
-        fmt["units"] = units
-        fmt["direction"] = ("less" if params.get("transverse_stiffness_factor", 1) > 1 else "more")
-        try:
-            expl = c.mech.explanation.format(**fmt)
-        except (KeyError, ValueError, IndexError):
-            expl = c.mech.explanation
-        where = h.get("where", ())
-        evidence = (f"adding it lowers chi-square by {h.get('dchi2', float('nan')):.0f} "
-                    f"(evidence dBIC = {h.get('dbic', float('nan')):.0f} after paying "
-                    f"{scr.penalty(c):.0f} for {len(c.params)} parameter(s) and "
-                    f"{c.n_alternatives} alternative(s)); its largest effect is "
-                    f"{h.get('effect_sigma', float('nan')):.1f} noise SD"
-                    + (f" on {where[0]} in run {where[1]}" if where else "")
-                    + f". Signature: {c.mech.signature}.")
-        parts = {}
-        if final.sd_parts:
-            i0 = sum(len(cc.params) for cc, _ in active[:n_])
-            for part, arr in final.sd_parts.items():
-                _, u = MM.report_parameters(c, x, arr[i0:i0 + len(c.params)])
-                for name, v in u.items():
-                    parts.setdefault(name, {})[part] = v
-        mech_out.append({"id": c.id, "parameters": params, "uncertainty": unc,
-                         "uncertainty_parts": parts, "evidence": evidence, "explanation": expl,
-                         "label": c.label})
+    def report_entries(active, final):
+        """The report's entry of each fitted mechanism (parameters, uncertainties, evidence)."""
+        out = []
+        for n_, (c, x) in enumerate(active):
+            sd = final.sd[n_] if final.sd else None
+            extra = None
+            if c.id == "girder_damage":
+                # location and loss spread over the segments the refinement tried (the loss of a
+                # segment trades against its length where the gauges cannot tell them apart)
+                avg = scr.damage_spread(final.red_chi2)
+                if avg is not None:
+                    extra = {"unc": {"x_start_ft": avg["x0"][1] / MM.FT,
+                                     "x_end_ft": avg["x1"][1] / MM.FT},
+                             "loss_spread": avg["loss"][1]}
+            params, unc = MM.report_parameters(c, x, sd, extra)
+            if c.id == "vehicle_interaction":
+                # reported as the fitted vehicle's body bounce mode (the coupled quarter vehicle)
+                veh = MM.sprung_version(next(iter(vehicles.values())), float(x[0]),
+                                        zeta_body=float(math.exp(x[1])))
+                f_mode = MM.body_frequency(veh)
+                if np.isfinite(f_mode):
+                    ratio = f_mode / params["body_frequency_hz"]
+                    params["body_frequency_hz"] = f_mode
+                    if "body_frequency_hz" in unc:
+                        unc["body_frequency_hz"] *= ratio
+            if extra and "loss_spread" in extra:
+                unc["stiffness_loss"] = math.hypot(unc.get("stiffness_loss", 0.0), extra["loss_spread"])
+            h = next((h for h in history if h.get("accepted") == c.label), {})
+            units = ctx.sensors[c.choice["j"]].units if "j" in c.choice else ""
+            fmt = dict(params)
+            fmt["units"] = units
+            fmt["direction"] = ("less" if params.get("transverse_stiffness_factor", 1) > 1 else "more")
+            try:
+                expl = c.mech.explanation.format(**fmt)
+            except (KeyError, ValueError, IndexError):
+                expl = c.mech.explanation
+            where = h.get("where", ())
+            evidence = (f"adding it lowers chi-square by {h.get('dchi2', float('nan')):.0f} "
+                        f"(evidence dBIC = {h.get('dbic', float('nan')):.0f} after paying "
+                        f"{scr.penalty(c):.0f} for {len(c.params)} parameter(s) and "
+                        f"{c.n_alternatives} alternative(s)); its largest effect is "
+                        f"{h.get('effect_sigma', float('nan')):.1f} noise SD"
+                        + (f" on {where[0]} in run {where[1]}" if where else "")
+                        + f". Signature: {c.mech.signature}.")
+            parts = {}
+            if final.sd_parts:
+                i0 = sum(len(cc.params) for cc, _ in active[:n_])
+                for part, arr in final.sd_parts.items():
+                    _, u = MM.report_parameters(c, x, arr[i0:i0 + len(c.params)])
+                    for name, v in u.items():
+                        parts.setdefault(name, {})[part] = v
+            out.append({"id": c.id, "parameters": params, "uncertainty": unc,
+                             "uncertainty_parts": parts, "evidence": evidence, "explanation": expl,
+                             "label": c.label})
+        return out
+
+    mech_out = report_entries(active, final)
     partial = []
     within_budget = []
     for m in mech_out:
         ev, pen, ok = material.get(m["label"], (float("nan"), float("nan"), True))
         m["evidence_beyond_budget"] = {"dchi2": ev, "penalty": pen, "material": bool(ok)}
+    # the first pass's mechanisms left out of the refitted named model, as fitted there
+    left_out = []
+    if first is not None:
+        for m in report_entries(first["active"], first["final"]):
+            if m["label"] in first["named"]:
+                continue
+            ev, pen, ok = first["material"].get(m["label"], (float("nan"), float("nan"), False))
+            m["evidence_beyond_budget"] = {"dchi2": ev, "penalty": pen, "material": bool(ok)}
+            left_out.append(m)
+        if left_out:
+            ctx.notes.append("fitted beside the named mechanisms, then left out and the named "
+                             "model refitted without them: "
+                             + ", ".join(m["id"] for m in left_out))
     if verdict == "unexplained" and mech_out:
         partial = mech_out
         mech_out = []
@@ -705,6 +744,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
                              "the model with the named mechanisms only is inside, not named: "
                              + ", ".join(m["id"] for m in dem))
             within_budget = within_budget + dem
+    within_budget = within_budget + left_out
 
     timing["total_s"] = time.perf_counter() - t_start
     result = DiagnosisResult(
