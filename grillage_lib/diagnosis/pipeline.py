@@ -478,6 +478,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         current.apply(cal)
         active = [(c, x) for (c, _), x in zip(current.active, current.x)]
     first = None              # the first pass, where the named model is refitted
+    base_once = {}
     for pass_ in range(2):
         if active:
             final = fitter.fit(active, max_nfev=8, with_sd=True, kinematic=True,
@@ -509,15 +510,18 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
             nuis_a[r.id] = (r.arrival, r.dspeed, r.dlane, r.speed, r.lane)
             r.arrival, r.dspeed, r.dlane, r.speed, r.lane = keep
 
-        pb = preds_with(base, nuis_b)
+        # the engineer's model's predictions and energy secants do not change between the
+        # passes (its nuisances are the same): made once
+        if "pb" not in base_once:
+            base_once["pb"] = preds_with(base, nuis_b)
+        pb = base_once["pb"]
         if any(c.id == "damping" for c, _ in active):
             # the damping ratio read from the decay, not from the time-domain fit, where it trades
             # against the phase drift a frequency a few per cent off makes over the free vibration
             # (budget.damping_datum: the identification's own bias cancels in the ratio)
             md = MI.record_modes(prob, runs, pb, pb, f1)
             zr, zb = ((md.get(k) or [None])[0] for k in ("record", "before"))
-            z_in = BG.first_mode_damping(b)
-            if zr and zb and (zr.get("zeta") or 0) > 0 and (zb.get("zeta") or 0) > 0 and z_in > 0:
+            if zr and zb and (zr.get("zeta") or 0) > 0 and (zb.get("zeta") or 0) > 0 and z_base > 0:
                 n_ = next(i for i, (c, _) in enumerate(active) if c.id == "damping")
                 ratio = b.damping.ratio * zr["zeta"] / zb["zeta"]
                 sd_ln = math.hypot((zr.get("zeta_sd") or 0.0) / zr["zeta"],
@@ -557,7 +561,9 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         # from here on, the frequency and damping data are the final identification's
         modal_ref.update(record=mrec, before=mbase)
         esd_a = secants(st_final, nuis_a)
-        esd_b = secants(base, nuis_b)
+        if "esd_b" not in base_once:
+            base_once["esd_b"] = secants(base, nuis_b)
+        esd_b = base_once["esd_b"]
         z_with = BG.damping_datum(BG.first_mode_damping(st_final.bridge), z_base, mrec, mbase)
 
         pa_p, f_with, cost_with = profiled(st_final, nuis_a)
@@ -580,7 +586,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         # only: a fitted mechanism the budget absorbs is not named, so the verdict does not rest
         # on it), each with the frequency nuisance profiled; the frequency itself is judged on
         # its own (budget.frequency_inside)
-        pb_p = profiled(base, nuis_b)[0]
+        pb_p = profiled(base, nuis_b)[0]      # on this pass's identified frequency
         named = [(c, x) for c, x in active if material[c.label][2]]
         f_named = None
         if not named:
