@@ -164,6 +164,33 @@ def test_damping_one_and_a_half_times_is_named(root):
     assert rec["zeta"] / bef["zeta"] > 1.3
 
 
+def test_speed_twelve_percent_above_the_notes_is_named(tmp_path):
+    """The null records with every logged speed written 1 / 1.12 times the true one (a field
+    crew's radar reading low): a speed factor of 1.12, beyond what a sensitivity at the
+    logged speed follows (the passage is 11 % shorter: the influence lines' ends move by a
+    tenth of a crossing). The screen evaluates common speed factors exactly on a grid
+    (select.SPEED_GRID, the arrivals re-fitted); the fitted factor is within 2 % of 1.12
+    (the notes' rounding of 0.05 mph in 13-31 mph is under 0.4 %, the fit's SD far less).
+    Against the null test: a stub that never names a speed error fails here, and so does
+    the screen linearised at the logged speed alone (measured with ``SPEED_GRID = ()``:
+    ``unexplained``, no speed error tried)."""
+    import csv
+    blind = tmp_path / "fast"
+    shutil.copytree(CASES / "null", blind, ignore=shutil.ignore_patterns("truth.json"))
+    rows = list(csv.DictReader(open(blind / "runs.csv")))
+    for r in rows:
+        r["speed"] = f"{float(r['speed'].split()[0]) / 1.12:.1f} mph"
+    with open(blind / "runs.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    res = diagnose(blind / "bridge.toml", blind)
+    rep = res.report()
+    named = {m["id"]: m for m in rep["mechanisms"]}
+    assert rep["verdict"] == "missing_physics" and "speed_error" in named, res.text()
+    assert named["speed_error"]["parameters"]["speed_factor"] == pytest.approx(1.12, rel=0.02)
+
+
 def test_magnitude_and_phase_are_told_apart():
     """A 10 % scale and a quarter-period shift of a decaying sinusoid: the first is all
     magnitude (M = 0.10, P = 0 to rounding), the second all phase (|M| < 0.01: the window
@@ -223,19 +250,35 @@ def test_profiled_frequency_meets_the_record(f_ratio):
     assert BG.profiled_frequency(None, 0.03) == (0.0, None, 0.0)
 
 
-def test_transverse_nuisance_moves_the_most_sensitive_mode_by_the_frequency_budget():
-    """The transverse stiffness nuisance's SD is the log factor that moves the most
-    sensitive of the first three modes by ``b_f`` (Rayleigh's quotient): checked against
-    the eigenvalues of the model with the transverse members' stiffness scaled by
-    ``exp(+-SD)`` (central difference; second-order error under 5 % of the shift at an SD
-    of about 0.1), and the first-frequency loading likewise."""
+@pytest.mark.parametrize("which", ["transverse", "torsion"])
+def test_stiffness_nuisance_moves_the_most_sensitive_mode_by_the_frequency_budget(which):
+    """A stiffness nuisance's SD (the transverse members', the girder lines' torsion) is the
+    log factor that moves the most sensitive of the first three modes by ``b_f`` (Rayleigh's
+    quotient ``s_k = d ln f_k / d ln k``): checked against the eigenvalues of the model with
+    the members' stiffness scaled by ``exp(+-h)``, ``h = 0.01`` (a central difference, its
+    second-order error far under the 2 % allowed), and the first-frequency loading
+    ``s_1 SD`` likewise; at most the cap (1, and ln 2 for the torsion). The torsion
+    nuisance's SD is larger than a tenth (a grillage's first modes are far less sensitive to
+    its girders' St Venant torsion than to its deck)."""
     from grillage_lib.diagnosis import budget as BG
     b = _bridge()
     bf = 0.03
-    sd, f1_load = BG.transverse_nuisance(b, bf)
-    assert 0 < sd <= 1.0
-    hi = _modes(BG.transverse_scaled(b, sd), 3)[0]
-    lo = _modes(BG.transverse_scaled(b, -sd), 3)[0]
-    shift = (np.log(hi) - np.log(lo)) / 2
-    assert np.max(np.abs(shift)) == pytest.approx(bf, rel=0.05)
-    assert shift[0] == pytest.approx(f1_load, abs=0.05 * bf)
+    nuisance, scaled = {"transverse": (BG.transverse_nuisance, BG.transverse_scaled),
+                        "torsion": (BG.torsion_nuisance, BG.torsion_scaled)}[which]
+    sd, f1_load = nuisance(b, bf)
+    cap = BG.TORSION_SD_MAX if which == "torsion" else 1.0
+    assert 0 < sd <= cap
+    h = 0.01
+    s_k = (np.log(_modes(scaled(b, h), 3)[0]) - np.log(_modes(scaled(b, -h), 3)[0])) / (2 * h)
+    if sd < cap:
+        assert np.max(np.abs(s_k)) * sd == pytest.approx(bf, rel=0.02)
+    else:                    # capped: the most sensitive mode moves by less than b_f
+        assert np.max(np.abs(s_k)) * cap <= bf * (1 + 0.02)
+    assert s_k[0] * sd == pytest.approx(f1_load, abs=0.02 * bf)
+    if which == "torsion":
+        assert sd > 0.1
+        # only the torsion constants move: the girders' flexure and mass are the engineer's
+        bt = scaled(b, 0.5)
+        for g0, g1 in zip(b.girders, bt.girders):
+            assert (g1.I_m4, g1.mass_kg_m) == (g0.I_m4, g0.mass_kg_m)
+            assert g1.J_m4 == pytest.approx(g0.J_m4 * math.exp(0.5), rel=1e-12)

@@ -28,13 +28,14 @@ It reads each record in two parts, split at the quasi-static corner ``f_qs = f1 
   higher-mode response no grillage idealises): not its waveform, whose phase drifts by a cycle
   over a crossing for a frequency a few per cent off, but its mean energy on the span in each
   run, a datum with the noise's variance and an amplitude budget (:attr:`Budget.dynamic`, the
-  accelerations' allowance). Three nuisances are shared by these data: each sensor's amplitude
+  accelerations' allowance). Four nuisances are shared by these data: each sensor's amplitude
   (one per sensor, common to its runs, SD the same budget), the frequency (one for the whole
   test, SD the frequency budget ``b_f``; it moves every energy by its secant,
   :func:`energy_frequency_secant`, and the model's first frequency by ``b_f``) and the
-  transverse stiffness (one for the whole test, SD the log factor that moves the most
-  sensitive of the first three modes by ``b_f``: :func:`transverse_nuisance`; a grillage
-  idealises the spacing of its torsional modes from its bending ones as well as their level);
+  transverse stiffness and the girder lines' torsional stiffness (each one for the whole
+  test, SD the log factor that moves the most sensitive of the first three modes by ``b_f``:
+  :func:`transverse_nuisance`, :func:`torsion_nuisance`; a grillage idealises the spacing of
+  its torsional modes from its bending ones as well as their level);
 * **the first frequency** identified from the free vibration (:mod:`.modal_id`), a datum with
   its identification SD, sharing those nuisances (:func:`frequency_datum`).
 
@@ -91,6 +92,7 @@ IDEALISATION_FREQUENCY = 0.03
 ALPHA_FAMILY = 1e-3          # family error rate of the budget test (as the noise F-tests)
 BAND_TOP = 1.25              # the dynamic band ends 25 % above the model's third frequency
 SECTION_DX = 0.10            # sensors within a tenth of the span along it share a section
+TORSION_SD_MAX = math.log(2.0)   # the girders' torsion nuisance: at most a factor 2 per SD
 
 SOURCES = {
     "idealisation": "grillage idealisation of a slab-on-girder bridge: strains and deflections "
@@ -309,7 +311,8 @@ def _loadings(e_g, budget):
     """The shared dynamic nuisances as ``[(secants, first-frequency loading)]``: ``e_g`` is
     None, one dict of energy secants (:func:`energy_frequency_secant`, the frequency
     nuisance, which moves the first frequency by ``budget.frequency``) or a list of such
-    pairs (the frequency's and the transverse stiffness's, as the diagnosis builds them)."""
+    pairs (the frequency's, the transverse stiffness's and the girders' torsion's, as the
+    diagnosis builds them)."""
     if e_g is None:
         return []
     if isinstance(e_g, dict):
@@ -320,8 +323,8 @@ def _loadings(e_g, budget):
 def _shared(data, n_sensors):
     """``d^T (diag(v) + G G^T)^-1 d`` (Woodbury) for the dynamic data ``data`` = [(d, v, g,
     j, h)]: independent residuals ``d`` with variances ``v``, and nuisances of unit SD shared
-    by many of them: the frequency and the transverse stiffness (each one for all; they move
-    datum ``i`` by the vector ``g_i``) and each sensor's dynamic amplitude (one per sensor
+    by many of them: the frequency, the transverse stiffness and the girders' torsion (each
+    one for all; they move datum ``i`` by the vector ``g_i``) and each sensor's dynamic amplitude (one per sensor
     ``j``, common to its runs; ``h_i``)."""
     if not data:
         return 0.0
@@ -616,6 +619,39 @@ def transverse_scaled_state(state, ln_factor):
                                bkey=tuple(state.bkey) + (("transverse", round(float(ln_factor), 9)),))
 
 
+def torsion_scaled(bridge, ln_factor):
+    """The bridge with its girder lines' St Venant torsion constants (the girder's and its
+    deck strip's, thesis eq. 3.1) times ``exp(ln_factor)``."""
+    k = math.exp(float(ln_factor))
+    return bridge.replace(girders=tuple(dataclasses.replace(g, J_m4=g.J_m4 * k)
+                                        for g in bridge.girders))
+
+
+def torsion_scaled_state(state, ln_factor):
+    """A model state on the bridge :func:`torsion_scaled` by ``exp(ln_factor)``."""
+    return dataclasses.replace(state, bridge=torsion_scaled(state.bridge, ln_factor),
+                               bkey=tuple(state.bkey) + (("torsion", round(float(ln_factor), 9)),))
+
+
+def _stiffness_nuisance(bridge, scaled, b_f, n_modes, cap=1.0):
+    """SD (a log factor) of a stiffness nuisance realised by ``scaled(bridge, ln_factor)``:
+    the factor that moves the most sensitive of the first ``n_modes`` modes by ``b_f``,
+    ``b_f / max_k s_k``, ``s_k = d ln f_k / d ln k = phi_k^T K_s phi_k / (2 omega_k^2)``
+    (Rayleigh's quotient, mass-normalised shapes, ``K_s`` the scaled members' stiffness), at
+    most ``cap``; and how far one SD moves the first frequency (relative)."""
+    from ..assembly import assemble
+    from ..modal import solve_modes
+    m0 = assemble(bridge)
+    Ks = assemble(scaled(bridge, math.log(2.0))).K - m0.K
+    modes = solve_modes(m0, n_modes)
+    w2 = (2 * np.pi * np.asarray(modes.frequencies_hz, float)) ** 2
+    phi = np.asarray(modes.shapes)
+    sk = np.array([phi[:, k] @ (Ks @ phi[:, k]) for k in range(phi.shape[1])]) / (2 * w2)
+    smax = float(np.max(np.abs(sk))) if len(sk) else 0.0
+    sd = min(b_f / smax, cap) if smax > 0 else 0.0
+    return sd, float(sk[0] * sd) if len(sk) else 0.0
+
+
 def transverse_nuisance(bridge, b_f, n_modes=3):
     """The transverse stiffness as a nuisance of the dynamic data: its SD (a log factor) and
     how far one SD moves the first frequency (relative).
@@ -625,20 +661,26 @@ def transverse_nuisance(bridge, b_f, n_modes=3):
     the bending ones; the frequency budget ``b_f`` (the first modes within a few per cent:
     module docstring) is read as holding for each of the first ``n_modes`` modes, not only
     for all together. The SD is thus the log factor that moves the most sensitive of them by
-    ``b_f``: ``b_f / max_k s_k``, ``s_k = d ln f_k / d ln k_t = phi_k^T K_t phi_k / (2
-    omega_k^2)`` (Rayleigh's quotient, mass-normalised shapes; ``K_t`` the transverse
-    members' stiffness), at most 1."""
-    from ..assembly import assemble
-    from ..modal import solve_modes
-    m0 = assemble(bridge)
-    Kt = assemble(transverse_scaled(bridge, math.log(2.0))).K - m0.K
-    modes = solve_modes(m0, n_modes)
-    w2 = (2 * np.pi * np.asarray(modes.frequencies_hz, float)) ** 2
-    phi = np.asarray(modes.shapes)
-    sk = np.array([phi[:, k] @ (Kt @ phi[:, k]) for k in range(phi.shape[1])]) / (2 * w2)
-    smax = float(np.max(np.abs(sk))) if len(sk) else 0.0
-    sd = min(b_f / smax, 1.0) if smax > 0 else 0.0
-    return sd, float(sk[0] * sd) if len(sk) else 0.0
+    ``b_f`` (:func:`_stiffness_nuisance`; ``K_s`` the transverse members' stiffness)."""
+    return _stiffness_nuisance(bridge, transverse_scaled, b_f, n_modes)
+
+
+def torsion_nuisance(bridge, b_f, n_modes=3):
+    """The girder lines' torsional stiffness as a nuisance of the dynamic data, by the same
+    rule as :func:`transverse_nuisance` (``K_s`` the longitudinal members' St Venant torsion).
+
+    A grillage's longitudinal torsion constant is an idealisation of its own: the deck's
+    twisting stiffness shared between the longitudinal and transverse members (``b d^3 / 6``
+    each, Hambly 1991 ch. 5, against ``b d^3 / 3`` for a beam alone), the girder's open
+    section with no warping restraint from the deck. It sets the spacing of the torsional
+    modes from the bending ones: where they lie within a few per cent (a long narrow span),
+    which girder carries the free vibration after an eccentric crossing depends on that
+    spacing through the beat of the two modes, while the static response barely moves. The
+    SD is at most ``ln 2`` (:data:`TORSION_SD_MAX`), the factor between those two
+    conventions: the energies' secants are taken one SD either side, and where the first
+    modes hardly feel the girders' torsion a wider one would lie far outside their linear
+    range."""
+    return _stiffness_nuisance(bridge, torsion_scaled, b_f, n_modes, cap=TORSION_SD_MAX)
 
 
 def frequency_datum(f_model_hz, f_base_hz, modal_record, modal_base):

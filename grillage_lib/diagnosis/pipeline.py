@@ -306,6 +306,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     base_fit = fitter.fit([], with_sd=False)
     base_fit.apply(cal)
     scr = Screener(prob, cal, base, base_fit)
+    scr.added_mass_psf = psf_from_f1
     screens = scr.screen_all(cands)
     screens += scr.damage()
     timing["screening_s"] = time.perf_counter() - t0
@@ -318,6 +319,35 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     history = []
     tried = {}
     r_cur = scr.r0
+    damp_c = next((c for c in cands if c.id == "damping"), None)
+    z_rec, z_eng = ((modal0.get(k) or [None])[0] for k in ("record", "before"))
+    if damp_c is not None and max_mechanisms > 0 and b.damping.ratio > 0 and z_rec and z_eng:
+        # damping enters on the decay's evidence, at the ratio the decay gives (the
+        # engineer's ratio times the records' identified ratio over the engineer's model's:
+        # the identification's own bias cancels), before any waveform trial: a time-domain
+        # fit cannot see a decay whose phase drifts with a frequency a few per cent off (a
+        # lighter damping rings longer, out of phase). It enters where the decay datum's
+        # chi-square beats the candidate's penalty (the gate opened at three SDs).
+        dz = z_rec["zeta"] - z_eng["zeta"]
+        var_z = (z_rec.get("zeta_sd") or 0.0) ** 2 + (z_eng.get("zeta_sd") or 0.0) ** 2
+        d_decay = dz * dz / max(var_z, 1e-12)
+        ratio = b.damping.ratio * z_rec["zeta"] / z_eng["zeta"]
+        if d_decay - scr.penalty(damp_c) > 0 and ratio > 0:
+            x_d = np.array([math.log(max(ratio, 1e-4))])
+            active = [(damp_c, x_d)]
+            st = MM.realise(ctx, active)
+            _per_run(prob, cal, lambda r, st=st: prob.refine_kinematics(st, r, iters=1))
+            pc = preds_for(st, cal)
+            current = dataclasses.replace(
+                base_fit, active=list(active), x=[x_d], sd=None,
+                chi2=float(sum(np.sum(prob.whitened(r, pc[r.id]) ** 2) for r in cal)),
+                nuis={r.id: (r.arrival, r.dspeed, r.dlane) for r in cal})
+            r_cur = np.concatenate([prob.whitened(r, pc[r.id]).ravel() for r in cal])
+            history.append({"accepted": damp_c.label, "dbic": d_decay - scr.penalty(damp_c),
+                            "dchi2": d_decay, "effect_sigma": float("nan"), "where": (),
+                            "from": "decay"})
+            log(f"  damping from the decay: {ratio:.4f} (decay chi-square {d_decay:.1f}, "
+                f"penalty {scr.penalty(damp_c):.1f})")
     while len(active) < max_mechanisms:
         ids = {c.id for c, _ in active}
         if active:
@@ -342,8 +372,15 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
                 p0 = s.cand.params[0]
                 trial = active + [(s.cand, np.array([float(np.clip(psf_from_f1, p0.lo, p0.hi))]))]
             kin = s.cand.id in ("speed_error", "lateral_offset")
-            keep_kin = {r.id: (r.dspeed, r.dlane) for r in cal}
-            if kin:
+            keep_kin = {r.id: (r.dspeed, r.dlane, r.arrival) for r in cal}
+            if kin and s.note == "grid":
+                # start where the exact screen found it, each run's deviation as it is, the
+                # arrivals re-fitted there (Screener.exact)
+                st_g = MM.realise(ctx, active + [(s.cand, s.x)])
+                for r in cal:
+                    r.arrival = prob._arrival_chi2(st_g, r, coarse=True)[1]
+                trial = active + [(s.cand, np.asarray(s.x, float))]
+            elif kin:
                 # start from what the runs' free estimates say in common
                 what = "speed" if s.cand.id == "speed_error" else "lane"
                 common, rest = prob.common_kinematic(cal, what)
@@ -363,7 +400,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
             # note's precision (what the note allows is a nuisance)
             fr = fitter.fit(trial, J_init=J_init, max_nfev=8, with_sd=False, kinematic=kin)
             for r in cal:
-                r.dspeed, r.dlane = keep_kin[r.id]
+                r.dspeed, r.dlane, r.arrival = keep_kin[r.id]
             eff, where = effect_of(prob, cal, fr, s.cand)
             return dataclasses.replace(fr, active=None), eff, where, fw.n_sims, fw.sim_s
 
@@ -432,7 +469,9 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         return out
 
     f_base = fw.first_frequency(b, base.bkey)
-    t_sd, t_f1 = BG.transverse_nuisance(b, bud.frequency)
+    # the stiffness nuisances of the dynamic data: (SD, first-frequency loading, realisation)
+    stiff_nuis = [(*BG.transverse_nuisance(b, bud.frequency), BG.transverse_scaled_state),
+                  (*BG.torsion_nuisance(b, bud.frequency), BG.torsion_scaled_state)]
     z_base = BG.first_mode_damping(b)
     # the first mode identified from the records and from the engineer's model (each pass of
     # the show phase sets it from its own identification)
@@ -444,14 +483,15 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         return at
 
     def secants(state, store):
-        """The shared dynamic nuisances' energy secants about a model: the frequency's and
-        the transverse stiffness's (budget.transverse_nuisance)."""
+        """The shared dynamic nuisances' energy secants about a model: the frequency's, the
+        transverse stiffness's and the girders' torsional stiffness's
+        (budget.transverse_nuisance, budget.torsion_nuisance)."""
         out = [(BG.energy_frequency_secant(prob, runs, preds_at(state, store), bud, f1),
                 bud.frequency)]
-        if t_sd > 0:
-            hi, lo = (preds_with(BG.transverse_scaled_state(state, v), store)
-                      for v in (t_sd, -t_sd))
-            out.append((BG.energy_secant(prob, runs, hi, lo, bud), t_f1))
+        for sd, f1_load, scaled_state in stiff_nuis:
+            if sd > 0:
+                hi, lo = (preds_with(scaled_state(state, v), store) for v in (sd, -sd))
+                out.append((BG.energy_secant(prob, runs, hi, lo, bud), f1_load))
         return out
 
     def profiled(state, store):
@@ -627,6 +667,14 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
                     named = [named[i] for i in sub]
                     log("  falsified together, not named: " + ", ".join(demoted))
                     break
+        # the held-out fit of both models with the frequency nuisance profiled too (the models
+        # the budget test judges): a mechanism that is right on the decay but leaves the
+        # frequency as it was shows its improvement there, not in a free vibration drifting
+        # out of phase
+        blk_p = "heldout" if hold else "calibration"
+        rr_p = hold if hold else cal
+        fit[blk_p]["before_profiled"] = metrics(prob, rr_p, pb_p)
+        fit[blk_p]["after_profiled"] = metrics(prob, rr_p, pn_p)
         verdict, budget_rep, _outside0 = materiality(prob, runs, pb_p, pn_p, bud, f1, modal, fit,
                                                   bool(named), (esd_b, esd_a if named else esd_b),
                                                   f_named)
@@ -639,9 +687,20 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         # named values are not those fitted beside the mechanisms not named
         log("  refit the named model: " + ", ".join(c.label for c, _ in named))
         first = {"active": active, "final": final, "material": material,
-                 "named": {c.label for c, _ in named}}
+                 "named": {c.label for c, _ in named},
+                 "shown": (st_final, pa, fit, ok_after, worst_after, cells1, modal, named,
+                           demoted, verdict, budget_rep, mp, nuis_a)}
         active = list(named)
         t0 = time.perf_counter()
+    if first is not None and verdict == "unexplained" == first["shown"][9]:
+        # unexplained before and after the refit: the first pass is reported, its fitted
+        # mechanisms the partial explanation (what helps most, not the named subset alone)
+        log("  unexplained with the refitted named model too: the first pass reported")
+        active, final, material = first["active"], first["final"], first["material"]
+        (st_final, pa, fit, ok_after, worst_after, cells1, modal, named, demoted, verdict,
+         budget_rep, mp, nuis_a) = first["shown"]
+        final.apply(cal)
+        first = None
 
     # ---------------------------------------------------------------- mechanisms for the report
     def report_entries(active, final):
@@ -681,7 +740,9 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
             except (KeyError, ValueError, IndexError):
                 expl = c.mech.explanation
             where = h.get("where", ())
-            evidence = (f"adding it lowers chi-square by {h.get('dchi2', float('nan')):.0f} "
+            lowers = ("its free decay's chi-square is" if h.get("from") == "decay"
+                      else "adding it lowers chi-square by")
+            evidence = (f"{lowers} {h.get('dchi2', float('nan')):.0f} "
                         f"(evidence dBIC = {h.get('dbic', float('nan')):.0f} after paying "
                         f"{scr.penalty(c):.0f} for {len(c.params)} parameter(s) and "
                         f"{c.n_alternatives} alternative(s)); its largest effect is "
@@ -801,7 +862,7 @@ def materiality(prob, runs, pb, pa, bud, f1, modal, fit, any_active, e_g=(None, 
       the budget on every sensor and its first frequency inside the frequency budget;
     * ``missing_physics``: material mechanisms, which bring every sensor (and the frequency)
       inside the budget, and the held-out fit improves (the calibration fit where no run is
-      held out);
+      held out), as the models stand or with each one's frequency nuisance profiled;
     * ``unexplained``: what remains is significant and larger than the budget on some sensor.
 
     Where material mechanisms do not bring every sensor inside (or the held-out fit does not
@@ -823,7 +884,11 @@ def materiality(prob, runs, pb, pa, bud, f1, modal, fit, any_active, e_g=(None, 
     inside_b = fb_in and not any(v["outside"] for v in jb.values())
     inside_a = fa_in and not any(v["outside"] for v in ja.values())
     blk = fit["heldout"] if fit["heldout"].get("before") else fit["calibration"]
-    improves = blk["after"]["rms"] < blk["before"]["rms"]
+    # improves as the models stand, or with each one's frequency nuisance profiled (as the
+    # budget test judges them)
+    improves = (blk["after"]["rms"] < blk["before"]["rms"]
+                or ("after_profiled" in blk
+                    and blk["after_profiled"]["rms"] < blk["before_profiled"]["rms"]))
     if any_active:
         # mechanisms that leave a sensor outside the budget the engineer's model is inside
         # on every sensor are contradicted there: the engineer's model stands

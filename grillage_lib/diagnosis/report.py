@@ -150,6 +150,10 @@ class DiagnosisResult:
             L.append(f"    {name:<12} before: rms {bf['rms']:8.3f}  R2 {bf['r2']:.5f}  peak "
                      f"{bf['peak_error_sigma']:.2f}   after: rms {af['rms']:8.3f}  R2 "
                      f"{af['r2']:.5f}  peak {af['peak_error_sigma']:.2f}")
+            if blk.get("before_profiled"):
+                L.append(f"    {'':<12} each model at the records' first frequency (the "
+                         f"budget's frequency nuisance): rms {blk['before_profiled']['rms']:8.3f}"
+                         f" -> {blk['after_profiled']['rms']:8.3f}")
         dq = self.data_quality
         L.append("[[Data quality]] faults of the recording, kept out of the physics"
                  + ("  (none found)" if not dq else ""))

@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 import time
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,6 +63,7 @@ EPS_MODEL = 0.005
 ALPHA_FAMILY = 1e-3
 SCREEN_TOP = 3
 VI_GRID_HZ = (1.4, 1.9, 2.4, 2.9)
+SPEED_GRID = (-0.10, -0.05, 0.05, 0.10)   # ln of the common speed factors screened exactly
 DAMAGE_MAX_FRACTION = 0.35   # longest damaged length screened, as a fraction of the span
 
 
@@ -857,8 +859,75 @@ class Screener:
                 one = 1
             if c.label not in self._J:
                 self._J[c.label] = self.sensitivity(c, np.array([p.step]))
-            out.append(self.linear(c, self._J[c.label], r, one))
+            scr = lin = self.linear(c, self._J[c.label], r, one)
+            # also screened exactly where the records' own estimate puts it, the better of
+            # the two kept: a sensitivity at the engineer's model cannot follow a change that
+            # wraps the phase of the free vibration or shifts an influence line by much of
+            # its width
+            x_f1 = getattr(self, "added_mass_psf", None)
+            if c.id == "added_mass" and x_f1 is not None:
+                # frequencies as data: where the records' first frequency puts the mass
+                ex = self.exact(c, np.array([float(np.clip(x_f1, p.lo, p.hi))]), r)
+                scr = ex if ex.dchi2 > scr.dchi2 else scr
+            if c.id == "speed_error":
+                # on a grid of common speed factors (SPEED_GRID, as the vehicle's body
+                # frequency) and where the runs' free estimates put it, each run's remaining
+                # deviation within its note's precision (as the trial fit starts,
+                # pipeline.diagnose); only beyond the tightest note (within it a speed error
+                # is a nuisance)
+                common, rest = prob.common_kinematic(self.runs, "speed")
+                prec = min((rr.speed_prec for rr in self.runs if not rr.speed_blank),
+                           default=0.0)
+                tries = [(g, None) for g in SPEED_GRID if abs(g) > prec]
+                if abs(common) > prec:
+                    tries.append((common, ("speed", rest)))
+                for g, kin in tries:
+                    xk = float(np.clip(math.exp(g), p.lo, p.hi))
+                    # (a trial from a grid point starts there: pipeline.diagnose)
+                    ex = self.exact(c, np.array([xk]), r, kinematic=kin,
+                                    note="grid" if kin is None else "")
+                    if kin is not None:
+                        # the trial starts there as from the linear screen: its sensitivity
+                        # at the logged speed stays the fit's first Jacobian
+                        ex = dataclasses.replace(ex, J=lin.J)
+                    scr = ex if ex.dchi2 > scr.dchi2 else scr
+            out.append(scr)
         return out
+
+    def exact(self, c, x, r, kinematic=None, note=""):
+        """The candidate's improvement of the residual ``r`` at ``x``, not linearised: the
+        whitened change of the predictions from the engineer's model's, with the nuisance
+        projection (the vehicle's body-frequency grid, :meth:`_vehicle`, and the exact screens
+        of :meth:`screen_all`). ``kinematic`` = (``"speed"`` or ``"lane"``, {run id:
+        deviation}): each run's own speed or path deviation meanwhile; a kinematic
+        candidate's arrivals are re-fitted at ``x``."""
+        prob = self.prob
+        key = (c.label, tuple(np.round(np.asarray(x, float), 9)), kinematic is not None)
+        if key not in self._J:
+            st = MM.realise(prob.ctx, [(c, x)])
+            cols = []
+            for i, run in enumerate(self.runs):
+                keep = (run.dspeed, run.dlane)
+                if kinematic is not None and run.id in kinematic[1]:
+                    if kinematic[0] == "speed":
+                        run.dspeed = kinematic[1][run.id]
+                    else:
+                        run.dlane = kinematic[1][run.id]
+                try:
+                    # a speed or path change moves the whole passage: the arrival re-fitted
+                    t_a = (prob._arrival_chi2(st, run, coarse=True)[1] if c.layer == "kinematics"
+                           else None)
+                    P, _, _ = prob.predict(st, run, t_a)
+                finally:
+                    run.dspeed, run.dlane = keep
+                cols.append(((P[run.fit0:] - self.P0[i][run.fit0:]) * prob.w[None, :]
+                             * prob.valid(run)).ravel())
+            self._J[key] = np.concatenate(cols)
+        D = self._J[key]
+        PD = self.project(D)
+        d = 2 * float(PD @ r) - float(PD @ PD)
+        return Screen(c, max(d, 0.0), np.asarray(x, float), self.effect_sigma(D),
+                      self.penalty(c), None, note)
 
     def _instrument(self, c, Pr, ns):
         prob = self.prob
@@ -883,27 +952,8 @@ class Screener:
 
     def _vehicle(self, c, r):
         """Body frequency on a grid: the exact (not linearised) improvement at each."""
-        prob = self.prob
-        best = None
-        for fb in VI_GRID_HZ:
-            key = (c.label, fb)
-            if key not in self._J:
-                st = MM.realise(prob.ctx, [(c, np.array([fb] + [p.x0 for p in c.params[1:]]))])
-                cols = []
-                for i, run in enumerate(self.runs):
-                    P, _, _ = prob.predict(st, run)
-                    cols.append(((P[run.fit0:] - self.P0[i][run.fit0:]) * prob.w[None, :]
-                                 * prob.valid(run)).ravel())
-                self._J[key] = np.concatenate(cols)
-            D = self._J[key]
-            PD = self.project(D)
-            d = 2 * float(PD @ r) - float(PD @ PD)
-            if best is None or d > best[0]:
-                best = (d, fb, D)
-        d, fb, D = best
-        x = np.array([fb] + [p.x0 for p in c.params[1:]])
-        scr = Screen(c, max(d, 0.0), x, self.effect_sigma(D), self.penalty(c), None)
-        return scr
+        return max((self.exact(c, np.array([fb] + [p.x0 for p in c.params[1:]]), r)
+                    for fb in VI_GRID_HZ), key=lambda s: s.dchi2)
 
     # ------------------------------------------------------------------ girder damage
     def element_sensitivities(self, state, r, runs=None):
