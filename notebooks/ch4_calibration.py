@@ -461,10 +461,11 @@ else:
 # 48.5 and 23.7) but leave a sensor outside a budget the engineer's model is inside, so the
 # engineer's model stands. (With the secant frequency term of the previous version the 45 ft
 # case named 15 psf of added mass, evidence 11.2 against 10.1.) On the
-# 120 ft bridge two accelerometers' energy on the span is outside the budget: their
-# Sprague-Geers magnitude error changes sign from run to run (+0.4 to -0.3), the signature of
-# the vehicle's excitation of each crossing, which the 10 % amplitude allowance does not
-# cover (the method page, section 7).
+# 120 ft bridge the grillage's first bending and torsional modes are 0.7 % apart, the shell
+# deck's 3.4 %: after an eccentric crossing the grillage keeps the free vibration on the
+# loaded girder (1.3-1.7 times the record's RMS there, 0.5-0.8 times on the far one), which
+# put two accelerometers outside the budget until the girders' torsion became a nuisance of
+# the dynamic data (the method page, sections 5 and 7); the engineer's model now stands.
 
 # %%
 def load_module(name, path):
