@@ -687,12 +687,12 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         # named values are not those fitted beside the mechanisms not named
         log("  refit the named model: " + ", ".join(c.label for c, _ in named))
         first = {"active": active, "final": final, "material": material,
-                 "named": {c.label for c, _ in named},
+                 "named": {c.label for c, _ in named}, "verdict": verdict,
                  "shown": (st_final, pa, fit, ok_after, worst_after, cells1, modal, named,
                            demoted, verdict, budget_rep, mp, nuis_a)}
         active = list(named)
         t0 = time.perf_counter()
-    if first is not None and verdict == "unexplained" == first["shown"][9]:
+    if first is not None and verdict == "unexplained" == first["verdict"]:
         # unexplained before and after the refit: the first pass is reported, its fitted
         # mechanisms the partial explanation (what helps most, not the named subset alone)
         log("  unexplained with the refitted named model too: the first pass reported")
