@@ -319,6 +319,17 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     history = []
     tried = {}
     r_cur = scr.r0
+    def settle(active, fit):
+        """The within-precision nuisances re-fitted under the model of ``active`` (each run
+        on its own); ``fit``'s chi-square and nuisances set there. Returns the whitened
+        residual of the calibration runs."""
+        st = MM.realise(ctx, active)
+        _per_run(prob, cal, lambda r: prob.refine_kinematics(st, r, iters=1))
+        pc = preds_for(st, cal)
+        fit.chi2 = float(sum(np.sum(prob.whitened(r, pc[r.id]) ** 2) for r in cal))
+        fit.nuis = {r.id: (r.arrival, r.dspeed, r.dlane) for r in cal}
+        return np.concatenate([prob.whitened(r, pc[r.id]).ravel() for r in cal])
+
     damp_c = next((c for c in cands if c.id == "damping"), None)
     z_rec, z_eng = ((modal0.get(k) or [None])[0] for k in ("record", "before"))
     if damp_c is not None and max_mechanisms > 0 and b.damping.ratio > 0 and z_rec and z_eng:
@@ -335,14 +346,8 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         if d_decay - scr.penalty(damp_c) > 0 and ratio > 0:
             x_d = np.array([math.log(max(ratio, 1e-4))])
             active = [(damp_c, x_d)]
-            st = MM.realise(ctx, active)
-            _per_run(prob, cal, lambda r, st=st: prob.refine_kinematics(st, r, iters=1))
-            pc = preds_for(st, cal)
-            current = dataclasses.replace(
-                base_fit, active=list(active), x=[x_d], sd=None,
-                chi2=float(sum(np.sum(prob.whitened(r, pc[r.id]) ** 2) for r in cal)),
-                nuis={r.id: (r.arrival, r.dspeed, r.dlane) for r in cal})
-            r_cur = np.concatenate([prob.whitened(r, pc[r.id]).ravel() for r in cal])
+            current = dataclasses.replace(base_fit, active=list(active), x=[x_d], sd=None)
+            r_cur = settle(active, current)
             history.append({"accepted": damp_c.label, "dbic": d_decay - scr.penalty(damp_c),
                             "dchi2": d_decay, "effect_sigma": float("nan"), "where": (),
                             "from": "decay"})
@@ -447,13 +452,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
                         "effect_sigma": fr.effect_sigma, "where": fr.effect_where})
         current = fr
         fr.apply(cal)
-        st = MM.realise(ctx, active)
-        # the within-precision nuisances under the new model (each run on its own)
-        _per_run(prob, cal, lambda r, st=st: prob.refine_kinematics(st, r, iters=1))
-        pc = preds_for(st, cal)
-        current.chi2 = float(sum(np.sum(prob.whitened(r, pc[r.id]) ** 2) for r in cal))
-        current.nuis = {r.id: (r.arrival, r.dspeed, r.dlane) for r in cal}
-        r_cur = np.concatenate([prob.whitened(r, pc[r.id]).ravel() for r in cal])
+        r_cur = settle(active, current)
     timing["selection_s"] = time.perf_counter() - t0
 
     # ---------------------------------------------------------------- the error model's helpers
