@@ -282,3 +282,55 @@ def test_stiffness_nuisance_moves_the_most_sensitive_mode_by_the_frequency_budge
         for g0, g1 in zip(b.girders, bt.girders):
             assert (g1.I_m4, g1.mass_kg_m) == (g0.I_m4, g0.mass_kg_m)
             assert g1.J_m4 == pytest.approx(g0.J_m4 * math.exp(0.5), rel=1e-12)
+
+
+def test_parameter_variance_is_the_discrepancys_covariance_propagated():
+    """The parameters' model-form variance (budget.parameter_variance) is ``diag(A^T C A)``
+    with ``C`` the error model's discrepancy covariance: checked against ``C`` built densely,
+    sample by sample (each sensor's common quasi-static scale and dynamic amplitude as rank-one
+    terms over all runs, each crossing's term as ``b^2 S S^T`` times the exponential kernel),
+    on random sensitivities and predictions of two runs and three sensors (two strain gauges of
+    one section and an accelerometer). The function's kernel is truncated at ten correlation
+    lengths (the tail under 5e-5), so the two agree to 1e-3 relative."""
+    from types import SimpleNamespace as NS
+    from grillage_lib.diagnosis import budget as BG
+    from grillage_lib.diagnosis.locate import lowpass
+    rng = np.random.default_rng(3)
+    sensors = [NS(id="B1", kind="strain", x_m=10.0, z_m=0.0),
+               NS(id="B2", kind="strain", x_m=10.5, z_m=0.0),
+               NS(id="A1", kind="accel", x_m=10.0, z_m=0.0)]
+    ns, nt, m, fs = 3, 400, 2, 100.0
+    prob = NS(ctx=NS(sensors=sensors), w=np.array([2.0, 3.0, 0.5]))
+    runs = [NS(Y=np.zeros((nt + 10, ns)), fit0=10, fs=fs, t_cross=0.6) for _ in range(2)]
+    bud = BG.Budget(sensors, np.array([0.01, 0.02, 0.03]), np.array([0.05, 0.05, 0.10]), 0.0,
+                    band_hz=(2.0, 12.0), section=BG.sections(sensors, 30.0))
+    A = rng.normal(size=(2 * nt * ns, m))
+    t = np.arange(nt) / fs
+    pw = np.concatenate([np.column_stack([np.sin(np.pi * t / 4) * (1.3 + r),
+                                          np.sin(np.pi * t / 4) ** 2 * 1.7,
+                                          np.sin(2 * np.pi * 7 * t) * (1 + r)]).ravel()
+                         for r in range(2)]) + 0.1 * rng.normal(size=2 * nt * ns)
+    got = BG.parameter_variance(prob, runs, A, pw, bud)
+
+    n = 2 * nt * ns
+    C = np.zeros((n, n))
+    common = np.zeros((ns, n))
+    ampl = np.zeros((ns, n))
+    lag = np.abs(t[:, None] - t[None, :])
+    for r in range(2):
+        P = pw[r * nt * ns:(r + 1) * nt * ns].reshape(nt, ns)
+        S = BG.section_scale(P / prob.w[None, :], bud, fs) * prob.w[None, :]
+        ell = 0.5 * runs[r].t_cross
+        for j in range(ns):
+            rows = r * nt * ns + np.arange(nt) * ns + j
+            pd = lowpass(P[:, j], 12.0, fs) - lowpass(P[:, j], 2.0, fs)
+            ampl[j, rows] = bud.dynamic[j] * pd
+            if sensors[j].kind == "accel":
+                continue
+            common[j, rows] = bud.relative[j] * lowpass(P[:, j], 2.0, fs)
+            s = bud.relative[j] * S[:, j]
+            C[np.ix_(rows, rows)] += np.outer(s, s) * np.exp(-lag / ell)
+    C += common.T @ common + ampl.T @ ampl
+    want = np.einsum("ik,ij,jk->k", A, C, A)
+    assert got == pytest.approx(want, rel=1e-3)
+    assert np.all(want > 0)

@@ -754,3 +754,59 @@ def evidence_beyond_budget(prob, runs, preds, preds_without, budget, f1_hz, freq
             - _quad_form(prob, runs, preds, resid(preds), budget, f1_hz, e_g=e_g, freq=freq[0],
                          damp=damp[0])
             + float(freq_cost[1]) - float(freq_cost[0]))
+
+
+def parameter_variance(prob, runs, A, pred_w, budget):
+    """Per fitted parameter, the variance the budget's discrepancy (module docstring) puts on
+    it: the parameters of a least-squares fit move by ``-A^T d`` for a change ``d`` of the
+    whitened data residual (``A = J (J^T J)^-1``, the data rows), so a discrepancy of
+    covariance ``C`` gives them ``diag(A^T C A)`` (Kennedy and O'Hagan 2001;
+    Brynjarsdottir and O'Hagan 2014: without it the parameters come out over-confident).
+    ``C`` holds the error model's three parts, each independent of the others:
+
+    * each sensor's quasi-static scale common to every run, SD ``b_j`` of its prediction
+      low-passed at ``f_qs``: ``(sum_r a_rj . b_j P_rj)^2`` per sensor;
+    * each crossing's discrepancy, ``b_j^2 diag(S) K_l diag(S)`` (``S`` the section's largest
+      quasi-static response, ``K_l`` the exponential kernel, ``l = t_cross / 2``):
+      ``b_j^2 (a S)^T K_l (a S)`` per sensor and run;
+    * each sensor's dynamic amplitude common to its runs, SD the dynamic budget, on its
+      prediction in the dynamic band.
+
+    ``A`` is ``(n_data, m)`` in the fit's row order (per run the fit window's samples times
+    sensors, row-major), ``pred_w`` the whitened prediction in the same order. The frequency
+    budget's share is the fit's own (a mass-scaled model: select.Fitter.fit)."""
+    from scipy.signal import fftconvolve
+    sensors = prob.ctx.sensors
+    ns = len(sensors)
+    m = A.shape[1]
+    w = prob.w
+    b = budget.relative
+    b_dyn = budget.dynamic
+    f_qs, f_hi = budget.band_hz
+    qs = np.array([s.kind != "accel" for s in sensors])
+    common = np.zeros((ns, m))
+    amplitude = np.zeros((ns, m))
+    var = np.zeros(m)
+    off = 0
+    for r in runs:
+        n = r.Y[r.fit0:].size
+        nt = n // ns
+        Ar = A[off:off + n].reshape(nt, ns, m)
+        Pw = pred_w[off:off + n].reshape(nt, ns)
+        off += n
+        Pl = lowpass(Pw, f_qs, r.fs) * qs[None, :]
+        Pd = lowpass(Pw, f_hi, r.fs) - lowpass(Pw, f_qs, r.fs)
+        common += np.einsum("tj,tjk->jk", Pl, Ar)
+        amplitude += np.einsum("tj,tjk->jk", Pd, Ar)
+        # per crossing: the section's largest quasi-static response, whitened per sensor
+        S = section_scale(Pw / np.where(w > 0, w, 1.0)[None, :], budget, r.fs) * w[None, :]
+        X = (Ar * (b * S * qs[None, :])[:, :, None]).reshape(nt, ns * m)
+        dt = 1.0 / r.fs
+        ell = max(0.5 * r.t_cross, 2 * dt)
+        M = int(min(nt - 1, math.ceil(10.0 * ell / dt)))   # the kernel beyond: < 5e-5
+        kern = np.exp(-np.abs(np.arange(-M, M + 1)) * dt / ell)
+        KX = fftconvolve(X, kern[:, None], mode="full", axes=0)[M:M + nt]
+        var += np.sum(X * KX, axis=0).reshape(ns, m).sum(axis=0)
+    var += np.sum((b[:, None] * common) ** 2, axis=0)
+    var += np.sum((b_dyn[:, None] * amplitude) ** 2, axis=0)
+    return var

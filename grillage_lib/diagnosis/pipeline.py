@@ -521,7 +521,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     for pass_ in range(2):
         if active:
             final = fitter.fit(active, max_nfev=8, with_sd=True, kinematic=True,
-                               frequency_sd=bud.frequency)
+                               frequency_sd=bud.frequency, budget=bud)
             final.apply(cal)
             active = [(c, x) for (c, _), x in zip(final.active, final.x)]
         else:

@@ -32,9 +32,11 @@ when the model explains everything.
 
 Uncertainties, added in quadrature: the noise, ``(J^T J)^-1`` of the whitened problem at the
 solution (fresh finite differences) scaled by the reduced chi-square where that exceeds one; the
-model form, the parameter change that would compensate an error of ``EPS_MODEL`` of the whole
-prediction (the model's measured agreement with an independent code); and, for a mechanism
-resting on priors, the change that compensates each prior moved by its standard deviation.
+model form, the model-form budget's discrepancy propagated to the parameters
+(budget.parameter_variance; without a budget, the parameter change that would compensate an
+error of ``EPS_MODEL`` of the whole prediction); the frequency budget's share; and, for a
+mechanism resting on priors, the change that compensates each prior moved by its standard
+deviation.
 """
 from __future__ import annotations
 
@@ -486,10 +488,12 @@ class Fitter:
         return cols
 
     def fit(self, active, J_init=None, max_nfev=10, with_sd=True, kinematic=False,
-            frequency_sd=0.0):
+            frequency_sd=0.0, budget=None):
         """Fit the active mechanisms' parameters with the run nuisances (bounded least
         squares on the whitened residual). With ``with_sd`` the parameters' SDs hold the
-        noise's part, the model floor's (``EPS_MODEL``), the priors' and, with
+        noise's part, the model form's (the discrepancy of the model-form ``budget``
+        propagated, budget.parameter_variance; without one, an error of ``EPS_MODEL`` of
+        the whole prediction), the priors' and, with
         ``frequency_sd`` (the model-form budget's relative SD of the frequencies,
         budget.Budget.frequency), what a frequency error of that size moves them by: a mass
         or stiffness parameter trades against it."""
@@ -659,10 +663,17 @@ class Fitter:
                 v = np.concatenate([dr, np.zeros(J.shape[0] - len(dr))])
                 return -Ginv @ (J.T @ v)
 
-            # model form: what an error of EPS_MODEL of the whole prediction could move
             y_w = np.concatenate([np.where(prob.valid(r), (r.Y[r.fit0:] - r.zero[None, :])
                                            * prob.w[None, :], 0.0).ravel() for r in self.runs])
-            var_model = shift(EPS_MODEL * (y_w - r0)) ** 2
+            if budget is not None:
+                # model form: the budget's discrepancy propagated (budget.parameter_variance)
+                from .budget import parameter_variance
+                var_model = np.zeros(len(theta))
+                var_model[:m] = parameter_variance(prob, self.runs, J[:len(r0)] @ Ginv[:, :m],
+                                                   y_w - r0, budget)
+            else:
+                # model form: what an error of EPS_MODEL of the whole prediction could move
+                var_model = shift(EPS_MODEL * (y_w - r0)) ** 2
             # priors of prior-based mechanisms, one standard deviation each
             var_prior = np.zeros(len(theta))
             for n_, (c, _) in enumerate(active):
