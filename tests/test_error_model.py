@@ -21,6 +21,7 @@ import math
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 from grillage_lib.diagnosis import budget as BG
 from grillage_lib.diagnosis.locate import lowpass
@@ -43,6 +44,38 @@ def test_shared_nuisances_match_a_dense_solve():
     # and with no shared nuisance it is the plain sum
     assert math.isclose(BG._shared(list(zip(d, v, 0 * g, j, 0 * h)), ns),
                         float(np.sum(d * d / v)), rel_tol=1e-12)
+
+
+def test_profiled_nuisance_is_the_marginal_form_where_it_is_linear():
+    """A nuisance given by its models (budget.EnergyProfile, minimised over z with the prior
+    cost z^2) is, where each datum's change is linear in it, the same quadratic form as the
+    nuisance marginalised by Woodbury (``min_z [(d - g z)^T C^-1 (d - g z) + z^2] = d^T (C +
+    g g^T)^-1 d``): equal to the dense grid's resolution (step 0.05: an error of at most
+    ``(1 + g^T C^-1 g) 0.025^2``, 2e-3 relative here). Where the change is not linear (a datum
+    met only at 1.5 SD, its secant over +-1 SD zero) the profile finds it, at its cost 1.5^2,
+    and the secant does not."""
+    rng = np.random.default_rng(5)
+    n, ns = 12, 3
+    v = rng.uniform(0.5, 2.0, n)
+    g = rng.normal(size=n)
+    gt = 0.4 * rng.normal(size=n)
+    d = rng.normal(size=n) + 0.8 * gt
+    j = rng.integers(0, ns, n)
+    h = rng.uniform(0.1, 1.0, n)
+    z = np.asarray(BG.PROFILE_Z)
+    lin = BG._shared([(di, vi, [gi, gti], ji, hi) for di, vi, gi, gti, ji, hi
+                      in zip(d, v, g, gt, j, h)], ns)
+    prof = BG._shared([(di, vi, [gi], ji, hi, gti * z) for di, vi, gi, gti, ji, hi
+                       in zip(d, v, g, gt, j, h)], ns)
+    assert prof == pytest.approx(lin, rel=2e-3)
+    assert prof >= lin * (1 - 1e-12)
+    # a datum met only at 1.5 SD: no change up to 1 SD, then 2 d1 per SD (its secant over
+    # +-1 SD is zero)
+    d1, v1 = 3.0, 0.01
+    pz = np.array([0.0, 0.0, 0.0, 0.0, 2 * d1])
+    assert BG._shared([(d1, v1, [0.0], 0, 0.0, pz)], 1) == pytest.approx(1.5 ** 2, abs=0.02)
+    secant = 0.5 * (pz[3] - pz[1])
+    assert BG._shared([(d1, v1, [secant], 0, 0.0)], 1) == pytest.approx(d1 ** 2 / v1)
 
 
 def _synthetic(n_runs=2, n=240, fs=50.0):

@@ -35,7 +35,9 @@ It reads each record in two parts, split at the quasi-static corner ``f_qs = f1 
   transverse stiffness and the girder lines' torsional stiffness (each one for the whole
   test, SD the log factor that moves the most sensitive of the first three modes by ``b_f``:
   :func:`transverse_nuisance`, :func:`torsion_nuisance`; a grillage idealises the spacing of
-  its torsional modes from its bending ones as well as their level);
+  its torsional modes from its bending ones as well as their level). The torsion is profiled
+  on its models rather than linearised (:class:`EnergyProfile`): near a crossing of the
+  first bending and torsional modes a sensor's energy is far from linear in it;
 * **the first frequency** identified from the free vibration (:mod:`.modal_id`), a datum with
   its identification SD, sharing those nuisances (:func:`frequency_datum`).
 
@@ -93,6 +95,8 @@ ALPHA_FAMILY = 1e-3          # family error rate of the budget test (as the nois
 BAND_TOP = 1.25              # the dynamic band ends 25 % above the model's third frequency
 SECTION_DX = 0.10            # sensors within a tenth of the span along it share a section
 TORSION_SD_MAX = math.log(2.0)   # the girders' torsion nuisance: at most a factor 2 per SD
+PROFILE_Z = (-2.0, -1.0, 0.0, 1.0, 2.0)   # a profiled nuisance's models, in its prior SDs
+PROFILE_DENSE = np.linspace(-2.0, 2.0, 81)  # where the profile is minimised (interpolated)
 
 SOURCES = {
     "idealisation": "grillage idealisation of a slab-on-girder bridge: strains and deflections "
@@ -307,17 +311,53 @@ def _energy_term(prob, j, n, e_rec, e_mod, b_dyn, s2, e_cov=None):
     return e_rec - s2 - e_mod, max(var, 1e-300)
 
 
+@dataclasses.dataclass
+class EnergyProfile:
+    """A shared nuisance of the dynamic data evaluated rather than linearised: per run, the
+    change of every sensor's dynamic band energy on the span, ``(len(PROFILE_Z), n_sensors)``,
+    with the nuisance at ``PROFILE_Z`` of its prior SDs (the models themselves, not a secant:
+    near a crossing of two modes a sensor's energy is far from linear in the stiffness that
+    spaces them); ``f1_load`` how far one SD moves the first frequency (relative; linear)."""
+    delta: dict
+    f1_load: float
+
+
+def energy_profile(prob, runs, preds_z, budget, f1_load):
+    """The :class:`EnergyProfile` of a nuisance from the predictions ``preds_z`` of its models
+    at ``PROFILE_Z`` (the middle one the model itself)."""
+    i0 = PROFILE_Z.index(0.0)
+    e = {}
+    for r in runs:
+        E = np.zeros((len(PROFILE_Z), len(prob.ctx.sensors)))
+        for k, pp in enumerate(preds_z):
+            for j, s in enumerate(prob.ctx.sensors):
+                P = np.where(np.isfinite(pp[r.id][r.fit0:, j]), pp[r.id][r.fit0:, j], 0.0)
+                E[k, j] = _split(prob, r, P, r.Y[r.fit0:, j] - r.zero[j] - P, j, s.kind,
+                                 budget.band_hz)[6]
+        e[r.id] = np.where(np.isfinite(E), E - E[i0], 0.0)
+    return EnergyProfile(e, float(f1_load))
+
+
 def _loadings(e_g, budget):
-    """The shared dynamic nuisances as ``[(secants, first-frequency loading)]``: ``e_g`` is
-    None, one dict of energy secants (:func:`energy_frequency_secant`, the frequency
-    nuisance, which moves the first frequency by ``budget.frequency``) or a list of such
-    pairs (the frequency's, the transverse stiffness's and the girders' torsion's, as the
-    diagnosis builds them)."""
+    """The shared dynamic nuisances as ``([(secants, first-frequency loading)], profile)``:
+    ``e_g`` is None, one dict of energy secants (:func:`energy_frequency_secant`, the
+    frequency nuisance, which moves the first frequency by ``budget.frequency``) or a list of
+    such pairs and at most one :class:`EnergyProfile` (the frequency's and the transverse
+    stiffness's secants and the girders' torsion's profile, as the diagnosis builds them)."""
     if e_g is None:
-        return []
+        return [], None
     if isinstance(e_g, dict):
-        return [(e_g, budget.frequency)]
-    return list(e_g)
+        return [(e_g, budget.frequency)], None
+    lin = [x for x in e_g if not isinstance(x, EnergyProfile)]
+    prof = [x for x in e_g if isinstance(x, EnergyProfile)]
+    if len(prof) > 1:
+        raise ValueError("at most one profiled nuisance of the dynamic data")
+    return lin, (prof[0] if prof else None)
+
+
+def _profile_column(prof, rid, j):
+    """A datum's energy change along the profile (None without one)."""
+    return None if prof is None else prof.delta[rid][:, j]
 
 
 def _shared(data, n_sensors):
@@ -328,7 +368,8 @@ def _shared(data, n_sensors):
     ``j``, common to its runs; ``h_i``)."""
     if not data:
         return 0.0
-    d, v, g, j, h = zip(*data)
+    prof = [x[5] if len(x) > 5 else None for x in data]
+    d, v, g, j, h = zip(*(x[:5] for x in data))
     d, v, h = (np.asarray(a, float) for a in (d, v, h))
     j = np.asarray(j, int)
     g = np.array([np.atleast_1d(np.asarray(x, float)) for x in g])
@@ -337,10 +378,21 @@ def _shared(data, n_sensors):
     G[:, :k] = g
     G[np.arange(len(d)), k + j] = h
     G = G[:, np.any(G != 0, axis=0)]
-    Vd = d / v
-    u = G.T @ Vd
     M = np.eye(G.shape[1]) + G.T @ (G / v[:, None])
-    return float(d @ Vd - u @ np.linalg.solve(M, u))
+    if all(p is None for p in prof):
+        Vd = d / v
+        u = G.T @ Vd
+        return float(d @ Vd - u @ np.linalg.solve(M, u))
+    # a profiled nuisance (EnergyProfile): the residuals with the nuisance at z SDs (each
+    # datum's change interpolated between the models at PROFILE_Z), the form minimised over
+    # z with its prior cost z^2 (for a linear change this is the marginal form exactly)
+    z = PROFILE_DENSE
+    D = np.array([di - (np.interp(z, PROFILE_Z, p) if p is not None else 0.0)
+                  for di, p in zip(d, prof)])
+    VD = D / v[:, None]
+    U = G.T @ VD
+    q = np.sum(D * VD, axis=0) - np.sum(U * np.linalg.solve(M, U), axis=0) + z * z
+    return float(q.min())
 
 
 def judge(prob, runs, preds, budget, f1_hz, alpha=ALPHA_FAMILY, e_g=None):
@@ -368,7 +420,7 @@ def judge(prob, runs, preds, budget, f1_hz, alpha=ALPHA_FAMILY, e_g=None):
     As = np.zeros(ns)
     dyn = [[] for _ in range(ns)]
     dvg = [[] for _ in range(ns)]
-    nus = _loadings(e_g, budget)
+    nus, prof = _loadings(e_g, budget)
     for r in runs:
         P = preds[r.id][r.fit0:]
         R = r.Y[r.fit0:] - r.zero[None, :] - P
@@ -381,7 +433,8 @@ def judge(prob, runs, preds, budget, f1_hz, alpha=ALPHA_FAMILY, e_g=None):
                               sig[j] ** 2 * budget.band_noise[j])
             if dv is not None:
                 dvg[j].append((dv[0], dv[1], [e[r.id][j] for e, _ in nus] or [0.0], j,
-                               2 * budget.dynamic[j] * max(e_mod, 0.0)))
+                               2 * budget.dynamic[j] * max(e_mod, 0.0),
+                               _profile_column(prof, r.id, j)))
                 E[j] += 1
                 V[j] += 2
             if dv is not None and e_mod > 0:
@@ -480,7 +533,7 @@ def _quad_form(prob, runs, preds, resid, budget, f1_hz, parts=None, e_g=None, fr
     total = 0.0
     shared = {}
     dvg = []
-    nus = _loadings(e_g, budget)
+    nus, prof = _loadings(e_g, budget)
     for r in runs:
         P = preds[r.id][r.fit0:]
         R = resid[r.id][r.fit0:]
@@ -493,7 +546,8 @@ def _quad_form(prob, runs, preds, resid, budget, f1_hz, parts=None, e_g=None, fr
                               sig[j] ** 2 * budget.band_noise[j], e_cov)
             if dv is not None:
                 dvg.append((dv[0], dv[1], [e[r.id][j] for e, _ in nus] or [0.0], j,
-                            2 * budget.dynamic[j] * max(e_cov, 0.0)))
+                            2 * budget.dynamic[j] * max(e_cov, 0.0),
+                            _profile_column(prof, r.id, j)))
                 if parts is not None:
                     parts[(s.id, "dynamic")] = (parts.get((s.id, "dynamic"), 0.0)
                                                 + dv[0] ** 2 / dv[1])
@@ -527,7 +581,8 @@ def _quad_form(prob, runs, preds, resid, budget, f1_hz, parts=None, e_g=None, fr
     # budget, one SD of which moves the model's first frequency by budget.frequency and the
     # energies by the secants e_g)
     if freq is not None:
-        dvg.append((freq[0], freq[1], [f for _, f in nus] or [budget.frequency], 0, 0.0))
+        dvg.append((freq[0], freq[1], [f for _, f in nus] or [budget.frequency], 0, 0.0,
+                    None if prof is None else prof.f1_load * np.asarray(PROFILE_Z)))
     q_dyn = _shared(dvg, len(sensors))
     if damp is not None:
         q_dyn += damp[0] ** 2 / damp[1]

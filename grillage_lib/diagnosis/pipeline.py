@@ -468,9 +468,12 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         return out
 
     f_base = fw.first_frequency(b, base.bkey)
-    # the stiffness nuisances of the dynamic data: (SD, first-frequency loading, realisation)
-    stiff_nuis = [(*BG.transverse_nuisance(b, bud.frequency), BG.transverse_scaled_state),
-                  (*BG.torsion_nuisance(b, bud.frequency), BG.torsion_scaled_state)]
+    # the stiffness nuisances of the dynamic data: (SD, first-frequency loading, realisation,
+    # profiled): the transverse stiffness by its secant, the girders' torsion by its models
+    # (budget.EnergyProfile: it spaces the first torsional mode from the first bending one,
+    # and a sensor's energy near their crossing is far from linear in it)
+    stiff_nuis = [(*BG.transverse_nuisance(b, bud.frequency), BG.transverse_scaled_state, False),
+                  (*BG.torsion_nuisance(b, bud.frequency), BG.torsion_scaled_state, True)]
     z_base = BG.first_mode_damping(b)
     # the first mode identified from the records and from the engineer's model (each pass of
     # the show phase sets it from its own identification)
@@ -482,13 +485,17 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         return at
 
     def secants(state, store):
-        """The shared dynamic nuisances' energy secants about a model: the frequency's, the
-        transverse stiffness's and the girders' torsional stiffness's
-        (budget.transverse_nuisance, budget.torsion_nuisance)."""
+        """The shared dynamic nuisances about a model: the frequency's and the transverse
+        stiffness's energy secants, the girders' torsional stiffness's profile
+        (budget.transverse_nuisance, budget.torsion_nuisance, budget.EnergyProfile)."""
         out = [(BG.energy_frequency_secant(prob, runs, preds_at(state, store), bud, f1),
                 bud.frequency)]
-        for sd, f1_load, scaled_state in stiff_nuis:
-            if sd > 0:
+        for sd, f1_load, scaled_state, by_models in stiff_nuis:
+            if sd > 0 and by_models:
+                pz = [preds_with(scaled_state(state, z * sd), store) if z else
+                      preds_with(state, store) for z in BG.PROFILE_Z]
+                out.append(BG.energy_profile(prob, runs, pz, bud, f1_load))
+            elif sd > 0:
                 hi, lo = (preds_with(scaled_state(state, v), store) for v in (sd, -sd))
                 out.append((BG.energy_secant(prob, runs, hi, lo, bud), f1_load))
         return out
