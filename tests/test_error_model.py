@@ -148,3 +148,42 @@ def test_band_noise_share_is_the_variance_white_noise_keeps_in_the_band():
     xb = lowpass(x[:, 0], band[1], fs) - lowpass(x[:, 0], band[0], fs)
     empirical = float(np.var(xb[500:-500]) / np.var(x))
     assert abs(share / empirical - 1) < 0.05, (share, empirical)
+
+
+def test_a_sensor_outside_under_both_models_carries_no_evidence():
+    """A mechanism's evidence beyond the budget leaves out a sensor outside the budget under
+    both models (its misfit is physics neither holds): with the third sensor's record twenty
+    times both models' prediction (outside under both, checked), the evidence is the one the
+    other two sensors give alone, to rounding; the same sensor inside under the model with the
+    mechanism (its record as the others', the model without it 30 % high there) does count, so
+    a stub that drops it always fails."""
+    prob, runs, preds, _, bud = _synthetic()
+    without = {k: v * np.array([1.08, 1.0, 1.05]) for k, v in preds.items()}
+    for r in runs:
+        r.Y[:, 2] = 20 * preds[r.id][:, 2] + 0.01 * np.random.default_rng(2).normal(size=len(r.t))
+    for pp in (preds, without):
+        assert BG.judge(prob, runs, pp, bud, 1.0)["S2"]["outside"]
+    ev = BG.evidence_beyond_budget(prob, runs, preds, without, bud, 1.0)
+
+    keep = [0, 1]
+    prob2 = SimpleNamespace(ctx=SimpleNamespace(sensors=prob.ctx.sensors[:2]),
+                            noise=SimpleNamespace(**{k: getattr(prob.noise, k)[keep] for k in
+                                                     ("sigma", "tau", "qs_fraction")}))
+    runs2 = [SimpleNamespace(**dict(vars(r), Y=r.Y[:, keep], zero=r.zero[keep])) for r in runs]
+    bud2 = BG.Budget(prob2.ctx.sensors, bud.discretisation[keep], bud.idealisation[keep], 0.0,
+                     0.03, band_hz=bud.band_hz, band_noise=bud.band_noise[keep],
+                     section=BG.sections(prob2.ctx.sensors, span_m=20.0))
+    ev2 = BG.evidence_beyond_budget(prob2, runs2, {k: v[:, keep] for k, v in preds.items()},
+                                    {k: v[:, keep] for k, v in without.items()}, bud2, 1.0)
+    assert ev == pytest.approx(ev2, rel=1e-9, abs=1e-9)
+
+    prob3, runs3, preds3, _, bud3 = _synthetic()
+    without3 = {k: v * np.array([1.08, 1.0, 1.3]) for k, v in preds3.items()}
+    assert not BG.judge(prob3, runs3, preds3, bud3, 1.0)["S2"]["outside"]
+    ev3 = BG.evidence_beyond_budget(prob3, runs3, preds3, without3, bud3, 1.0)
+    ev3_two = BG.evidence_beyond_budget(prob2, [SimpleNamespace(**dict(vars(r), Y=r.Y[:, keep],
+                                                                       zero=r.zero[keep]))
+                                                for r in runs3],
+                                        {k: v[:, keep] for k, v in preds3.items()},
+                                        {k: v[:, keep] for k, v in without3.items()}, bud2, 1.0)
+    assert abs(ev3 - ev3_two) > 1.0

@@ -507,7 +507,7 @@ def _ou_precision_banded(n, rho):
 
 
 def _quad_form(prob, runs, preds, resid, budget, f1_hz, parts=None, e_g=None, freq=None,
-               damp=None):
+               damp=None, skip=()):
     """``sum_j q_j`` over sensors, the residual's quadratic form under noise plus the
     budget's discrepancy around ``preds`` (module docstring): per sensor,
 
@@ -540,6 +540,8 @@ def _quad_form(prob, runs, preds, resid, budget, f1_hz, parts=None, e_g=None, fr
         dt = 1.0 / r.fs
         Ssec = section_scale(P, budget, r.fs)
         for j, s in enumerate(sensors):
+            if j in skip:
+                continue
             Pj = np.where(np.isfinite(P[:, j]), P[:, j], 0.0)
             m, Pl, Rl, n, e_rec, e_mod, e_cov = _split(prob, r, Pj, R[:, j], j, s.kind, band)
             dv = _energy_term(prob, j, n, e_rec, e_mod, budget.dynamic[j],
@@ -801,13 +803,23 @@ def evidence_beyond_budget(prob, runs, preds, preds_without, budget, f1_hz, freq
     With the frequency nuisance profiled (:func:`profiled_frequency`), ``preds`` and
     ``preds_without`` are each model's predictions at its profiled mass scale, ``freq`` the
     data there and ``freq_cost`` = (with, without) the nuisance's prior cost at each; the
-    evidence is then ``Q_without + cost_without - Q_with - cost_with``."""
+    evidence is then ``Q_without + cost_without - Q_with - cost_with``.
+
+    A sensor outside the budget under both models (:func:`judge` on ``runs``) is left out of
+    both forms."""
     def resid(pp):
         return {r.id: r.Y - r.zero[None, :] - pp[r.id] for r in runs}
+    # a sensor outside the budget under both models carries no evidence about the difference
+    # between them: its misfit is physics neither holds, and its datum's variance, built on a
+    # model far from the record, would weigh their small differences as if they explained it
+    jw = judge(prob, runs, preds, budget, f1_hz, e_g=e_g)
+    jo = judge(prob, runs, preds_without, budget, f1_hz, e_g=e_g)
+    skip = {j for j, s in enumerate(prob.ctx.sensors)
+            if s.id in jw and jw[s.id]["outside"] and jo[s.id]["outside"]}
     return (_quad_form(prob, runs, preds, resid(preds_without), budget, f1_hz, e_g=e_g,
-                       freq=freq[1], damp=damp[1])
+                       freq=freq[1], damp=damp[1], skip=skip)
             - _quad_form(prob, runs, preds, resid(preds), budget, f1_hz, e_g=e_g, freq=freq[0],
-                         damp=damp[0])
+                         damp=damp[0], skip=skip)
             + float(freq_cost[1]) - float(freq_cost[0]))
 
 
