@@ -450,16 +450,17 @@ else:
 # The diagnosis judges these gaps with one error model for its budget test and for a
 # mechanism's evidence (the method page, section 5): the quasi-static waveform with the budget
 # as a scale common to all runs and per crossing, the dynamic band as each run's energy with
-# shared frequency and transverse-stiffness nuisances, the first frequency and damping ratio
-# as data; each model is judged with its frequency nuisance profiled on the record's
-# identified first frequency. On the 45 ft and the 80 ft skewed bridges' null cases the
-# engineer's model is inside the budget on every sensor and on its first frequency (4.7 and
-# 4.8 % off against limits of 9.9 and 10.8 %), and no fitted mechanism is named. Added mass
-# fitted to the frequency is not material (evidence -15 and -36 against penalties of 10): the
-# profiled nuisance already moves the frequency, at its prior cost. On the 80 ft bridge the
-# diaphragm stiffness and girder damage the noise-only selection takes are material (evidence
-# 48.5 and 23.7) but leave a sensor outside a budget the engineer's model is inside, so the
-# engineer's model stands. (With the secant frequency term of the previous version the 45 ft
+# shared frequency and transverse-stiffness nuisances and the girders' torsion profiled on its
+# models, the first frequency and damping ratio as data; each model is judged with its
+# frequency nuisance profiled on the record's identified first frequency. On the 45 ft and the
+# 80 ft skewed bridges' null cases the engineer's model is inside the budget on every sensor
+# and on its first frequency (4.7 and 4.8 % off against limits of 9.9 and 10.8 %), and no
+# fitted mechanism is named. Added mass fitted to the frequency is not material (evidence -6.8
+# and -14.9 against penalties of 10): the profiled nuisance already moves the frequency, at its
+# prior cost. On the 80 ft bridge the diaphragm stiffness the noise-only selection takes is
+# material (evidence 83.3; the girder damage beside it is not, -19.8) but leaves the gauge 3 ft
+# from a bearing outside (B3138, excess 0.35) where the engineer's model is inside, so the
+# engineer's model stands. (Figures of commit 72ef3fe, results/benchmarks/README.md.) (With the secant frequency term of the previous version the 45 ft
 # case named 15 psf of added mass, evidence 11.2 against 10.1.) On the
 # 120 ft bridge the grillage's first bending and torsional modes are 0.7 % apart, the shell
 # deck's 3.4 %: after an eccentric crossing the grillage keeps the free vibration on the
