@@ -861,8 +861,9 @@ def parameter_variance(prob, runs, A, pred_w, budget):
         Ar = A[off:off + n].reshape(nt, ns, m)
         Pw = pred_w[off:off + n].reshape(nt, ns)
         off += n
-        Pl = lowpass(Pw, f_qs, r.fs) * qs[None, :]
-        Pd = lowpass(Pw, f_hi, r.fs) - lowpass(Pw, f_qs, r.fs)
+        P_qs = lowpass(Pw, f_qs, r.fs)
+        Pl = P_qs * qs[None, :]
+        Pd = lowpass(Pw, f_hi, r.fs) - P_qs
         common += np.einsum("tj,tjk->jk", Pl, Ar)
         amplitude += np.einsum("tj,tjk->jk", Pd, Ar)
         # per crossing: the section's largest quasi-static response, whitened per sensor

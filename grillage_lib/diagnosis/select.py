@@ -33,8 +33,7 @@ when the model explains everything.
 Uncertainties, added in quadrature: the noise, ``(J^T J)^-1`` of the whitened problem at the
 solution (fresh finite differences) scaled by the reduced chi-square where that exceeds one; the
 model form, the model-form budget's discrepancy propagated to the parameters
-(budget.parameter_variance; without a budget, the parameter change that would compensate an
-error of ``EPS_MODEL`` of the whole prediction); the frequency budget's share; and, for a
+(budget.parameter_variance); the frequency budget's share; and, for a
 mechanism resting on priors, the change that compensates each prior moved by its standard
 deviation.
 """
@@ -492,14 +491,17 @@ class Fitter:
         """Fit the active mechanisms' parameters with the run nuisances (bounded least
         squares on the whitened residual). With ``with_sd`` the parameters' SDs hold the
         noise's part, the model form's (the discrepancy of the model-form ``budget``
-        propagated, budget.parameter_variance; without one, an error of ``EPS_MODEL`` of
-        the whole prediction), the priors' and, with
+        propagated, budget.parameter_variance; required with ``with_sd``), the priors' and,
+        with
         ``frequency_sd`` (the model-form budget's relative SD of the frequencies,
         budget.Budget.frequency), what a frequency error of that size moves them by: a mass
         or stiffness parameter trades against it."""
         t0 = time.perf_counter()
         prob = self.prob
         m = sum(len(c.params) for c, _ in active)
+        if with_sd and m and budget is None:
+            raise ValueError("Fitter.fit: the parameters' SDs need the model-form budget "
+                             "(budget=budget.measure(...)), or with_sd=False")
         ncols = self._layout(kinematic)
         x0 = np.concatenate([np.atleast_1d(np.asarray(x, float)) for _, x in active]) \
             if active else np.zeros(0)
@@ -665,15 +667,11 @@ class Fitter:
 
             y_w = np.concatenate([np.where(prob.valid(r), (r.Y[r.fit0:] - r.zero[None, :])
                                            * prob.w[None, :], 0.0).ravel() for r in self.runs])
-            if budget is not None:
-                # model form: the budget's discrepancy propagated (budget.parameter_variance)
-                from .budget import parameter_variance
-                var_model = np.zeros(len(theta))
-                var_model[:m] = parameter_variance(prob, self.runs, J[:len(r0)] @ Ginv[:, :m],
-                                                   y_w - r0, budget)
-            else:
-                # model form: what an error of EPS_MODEL of the whole prediction could move
-                var_model = shift(EPS_MODEL * (y_w - r0)) ** 2
+            # model form: the budget's discrepancy propagated (budget.parameter_variance)
+            from .budget import parameter_variance
+            var_model = np.zeros(len(theta))
+            var_model[:m] = parameter_variance(prob, self.runs, J[:len(r0)] @ Ginv[:, :m],
+                                               y_w - r0, budget)
             # priors of prior-based mechanisms, one standard deviation each
             var_prior = np.zeros(len(theta))
             for n_, (c, _) in enumerate(active):
