@@ -193,26 +193,232 @@ def test_a_prior_based_mechanisms_own_share_is_allowed_in_the_dynamic_band():
     """budget.judge's ``prior``: a mechanism resting on priors (a quarter-vehicle, a joint's
     shape) is trusted to a share ``eps`` of its own effect, so each dynamic-band energy datum
     gains ``(eps (E_model - E_without))^2`` of variance. At an accelerometer whose record holds
-    a 5 Hz vibration on the span, a model whose bounce (absent without the mechanism) holds 40 %
-    of the record's band energy is outside the budget there (Q 41 against an expected 3, three
-    runs); allowed half its own effect it is inside (Q 16). With no effect to allow (the model
+    a 5 Hz vibration on the span (and noise; no slow part, as a bridge's acceleration has no
+    trend), a model whose bounce (absent without the mechanism) holds half the record's band
+    energy is outside the budget there (Q 41 against an expected 6.3: three runs' energies and
+    trends); allowed its own effect it is inside (Q 25). With no effect to allow (the model
     without the mechanism the model itself) the test is unchanged, to rounding, so a stub that
     widens every datum fails, as one that ignores the share does."""
     prob, runs, preds, _, bud = _synthetic(n_runs=3, n=400)
     prob.ctx.sensors[2] = SimpleNamespace(id="S2", kind="accel", x_m=3.0, z_m=0.0)
     with_bounce, without = {}, {}
+    rng = np.random.default_rng(4)
     for r in runs:
         on = (r.t > r.arrival) & (r.t < r.arrival + r.t_cross)
         osc = np.where(on, np.sin(2 * np.pi * 5.0 * r.t), 0.0)
-        r.Y[:, 2] = r.Y[:, 2] + 0.5 * osc
+        # an accelerometer's record and model: the vibration, no slow part (no trend)
+        r.Y[:, 2] = 0.01 * rng.normal(size=len(r.t)) + 0.5 * osc
         without[r.id] = preds[r.id].copy()
-        p = preds[r.id].copy()
-        p[:, 2] = p[:, 2] + math.sqrt(0.4) * 0.5 * osc
+        without[r.id][:, 2] = 0.0
+        p = without[r.id].copy()
+        p[:, 2] = math.sqrt(0.5) * 0.5 * osc
         with_bounce[r.id] = p
     plain = BG.judge(prob, runs, with_bounce, bud, 1.0)
-    allowed = BG.judge(prob, runs, with_bounce, bud, 1.0, prior=(without, 0.5))
+    allowed = BG.judge(prob, runs, with_bounce, bud, 1.0, prior=(without, 1.0))
     assert plain["S2"]["outside"] and not allowed["S2"]["outside"], (plain["S2"], allowed["S2"])
     same = BG.judge(prob, runs, with_bounce, bud, 1.0, prior=(with_bounce, 0.5))
     for sid in plain:
         assert same[sid]["Q"] == pytest.approx(plain[sid]["Q"], rel=1e-12)
         assert same[sid]["outside"] == plain[sid]["outside"]
+
+
+def test_an_accelerometers_trend_is_a_datum_and_its_zero_is_not():
+    """An accelerometer's slow datum is its residual's linear trend on the fit window
+    (budget._split: a bridge at rest before and after has no acceleration trend, so a trend is
+    the gauge's zero drifting). A drift of 0.005 units/s (1.6 noise SD over the record, a
+    trend coefficient of 11 of its SDs) puts it outside the budget and gives the model that
+    holds the drift evidence beyond 50; a constant added to the record (an error of its zero,
+    orthogonal to the centred trend and outside the dynamic band) changes neither, to
+    rounding, so a stub that reads the mean, or no slow datum, fails."""
+    prob, runs, preds, _, bud = _synthetic(n_runs=3, n=240)
+    prob.ctx.sensors[2] = SimpleNamespace(id="S2", kind="accel", x_m=3.0, z_m=0.0)
+    rng = np.random.default_rng(8)
+    for r in runs:
+        r.Y[:, 2] = preds[r.id][:, 2] + 0.01 * rng.normal(size=len(r.t))
+    base = BG.judge(prob, runs, preds, bud, 1.0)["S2"]
+    assert not base["outside"]
+    keep = {r.id: r.Y.copy() for r in runs}
+    for r in runs:
+        r.Y[:, 2] += 0.3
+    shifted = BG.judge(prob, runs, preds, bud, 1.0)["S2"]
+    assert shifted["Q"] == pytest.approx(base["Q"], rel=1e-6)
+    drift = 0.005
+    with_drift = {}
+    for r in runs:
+        r.Y = keep[r.id].copy()
+        r.Y[:, 2] += drift * r.t
+        p = preds[r.id].copy()
+        p[:, 2] += drift * (r.t - r.t.mean())
+        with_drift[r.id] = p
+    assert BG.judge(prob, runs, preds, bud, 1.0)["S2"]["outside"]
+    assert not BG.judge(prob, runs, with_drift, bud, 1.0)["S2"]["outside"]
+    assert BG.evidence_beyond_budget(prob, runs, with_drift, preds, bud, 1.0) > 50
+
+
+def test_mirrored_sensors_share_their_scale_as_a_dense_covariance_says():
+    """With sensors 0 and 2 a mirror group (budget.mirror), the quasi-static quadratic form
+    over the two equals ``r^T C^-1 r`` with the covariance written out densely: each sensor's
+    noise and per-crossing discrepancy, and scales common to every run of SD ``b_j`` whose
+    correlation between the mirrors is ``sqrt(rho_0 rho_2)``, ``rho_j = 1 - (MIRROR_ASYMMETRY
+    / b_j)^2`` (1e-8 relative). Over six runs, the record scaled 10 % on one mirror only is
+    more than twice as far from the model (quasi-static form 8.4 against 2.5) under the mirror
+    group as without it (a gain shows as a difference of mirrors), and scaled 10 % on both it
+    is nearer (2.5 against 4.5: the shared scale absorbs it)."""
+    prob, runs, preds, resid, bud = _synthetic()
+    bud.discretisation = np.array([0.01, 0.0, 0.02])
+    bud.mirror = [np.array([0, 2]), np.array([1])]
+    rho = bud.mirror_rho()
+    assert rho[1] == 0 and 0 < rho[0] < 1
+    parts = {}
+    BG._quad_form(prob, runs, preds, resid, bud, f1_hz=1.0, parts=parts)
+    f_qs = bud.band_hz[0]
+    b = bud.relative
+    rs, cols, blocks = [], {0: [], 2: []}, []
+    for j in (0, 2):
+        for r in runs:
+            P = preds[r.id]
+            Pl = lowpass(P[:, j], f_qs, r.fs)
+            S = np.abs(lowpass(P, f_qs, r.fs))[:, bud.section[j]].max(axis=1)
+            tt = np.arange(len(Pl)) / r.fs
+            K = np.exp(-np.abs(tt[:, None] - tt[None, :]) / (0.5 * r.t_cross))
+            blocks.append(prob.noise.sigma[j] ** 2 * prob.noise.tau[j] * np.eye(len(Pl))
+                          + (b[j] * S)[:, None] * K * (b[j] * S)[None, :])
+            rs.append(lowpass(resid[r.id][:, j], f_qs, r.fs))
+            for k in (0, 2):
+                cols[k].append(Pl if k == j else np.zeros_like(Pl))
+    n = sum(len(x) for x in rs)
+    C = np.zeros((n, n))
+    o = 0
+    for B in blocks:
+        C[o:o + len(B), o:o + len(B)] = B
+        o += len(B)
+    p0, p2 = (np.concatenate(cols[k]) for k in (0, 2))
+    c02 = math.sqrt(rho[0] * rho[2])
+    C += (b[0] ** 2 * np.outer(p0, p0) + b[2] ** 2 * np.outer(p2, p2)
+          + b[0] * b[2] * c02 * (np.outer(p0, p2) + np.outer(p2, p0)))
+    rr = np.concatenate(rs)
+    dense = float(rr @ np.linalg.solve(C, rr))
+    got = parts[("S0", "quasi_static")] + parts[("S2", "quasi_static")]
+    assert math.isclose(got, dense, rel_tol=1e-8), (got, dense)
+
+    prob, runs, preds, resid, bud = _synthetic(n_runs=6)
+    bud.discretisation = np.array([0.01, 0.0, 0.02])
+
+    def form(scale, mirror):
+        """The two mirrors' quasi-static form of a record that is the model scaled."""
+        bud.mirror = mirror
+        res = {k: preds[k] * scale - preds[k] for k in preds}
+        parts = {}
+        BG._quad_form(prob, runs, preds, res, bud, f1_hz=1.0, parts=parts)
+        return parts[("S0", "quasi_static")] + parts[("S2", "quasi_static")]
+    alone = [np.array([0]), np.array([1]), np.array([2])]
+    pair = [np.array([0, 2]), np.array([1])]
+    one = np.array([1.10, 1.0, 1.0])
+    both = np.array([1.10, 1.0, 1.10])
+    assert form(one, pair) > form(one, alone) * 2
+    assert form(both, pair) < form(both, alone)
+
+
+def test_mirror_groups_follow_the_bridges_symmetry():
+    """budget.mirror_groups on the 45 ft independent bridge (four equal girders, square): the
+    midspan gauges of the fascia pair and of the interior pair are mirrors, a quarter-point
+    gauge is the mirror of the three-quarter one on the other interior girder, and an
+    accelerometer has none. With one fascia girder's inertia changed by 5 % the bridge has no
+    transverse symmetry and only the along-span mirror (quarter <-> three-quarter on one
+    girder) is left; on a skew only the half-turn is a symmetry."""
+    from pathlib import Path
+
+    from grillage_lib.diagnosis.forward import SensorSpec
+    from grillage_lib.files.bridge_file import bridge_from_dict, read_toml
+    path = Path(__file__).resolve().parents[1] / "data" / "independent_truth" / "ind_045ft.toml"
+    b = bridge_from_dict(read_toml(path), file=str(path))
+    y = b.girder_y_m
+    L = b.span_m
+    n = len(y)
+
+    def spec(i, kind, k, x):
+        return SensorSpec(f"S{i}", kind, k, x, float(y[k]), 0.0, 1.0, "")
+    sensors = [spec(0, "strain", 0, L / 2), spec(1, "strain", n - 1, L / 2),
+               spec(2, "strain", 1, L / 2), spec(3, "strain", n - 2, L / 2),
+               spec(4, "strain", 1, L / 4), spec(5, "strain", n - 2, 3 * L / 4),
+               spec(6, "accel", 1, L / 2), spec(7, "accel", n - 2, L / 2)]
+
+    def pairs(bridge):
+        return sorted(tuple(int(j) for j in g) for g in BG.mirror_groups(bridge, sensors)
+                      if len(g) > 1)
+    assert BG.bridge_symmetries(b)[0] == [(False, True), (True, False), (True, True)]
+    assert pairs(b) == [(0, 1), (2, 3), (4, 5)]
+    g0 = b.girders[0]
+    b2 = b.with_girder(0, I_m4=g0.I_m4 * 1.05)
+    assert BG.bridge_symmetries(b2)[0] == [(True, False)]
+    assert pairs(b2) == []
+    sensors.append(spec(8, "strain", 1, 3 * L / 4))
+    assert pairs(b2) == [(4, 8)]
+    b3 = b.replace(skew_rad=math.radians(20.0))
+    assert BG.bridge_symmetries(b3)[0] == [(True, True)]
+    assert pairs(b3) == [(0, 1), (2, 3), (4, 5)]
+
+
+def test_mirror_contrast_is_chi_square_under_the_budget_and_finds_one_gain():
+    """budget.mirror_contrasts: records drawn from the error model itself (noise, each
+    crossing's discrepancy around the section's largest response with the exponential kernel,
+    and scales common to every run shared by the mirrors but for MIRROR_ASYMMETRY) give a
+    contrast whose mean over 300 draws is its one degree of freedom (0.7-1.3: the mean of 300
+    chi-square(1) has an SD of 0.08; the per-crossing share enters through a Riemann sum of the
+    kernel, exact to the sampling), so its variance is neither too small (a false gain on every
+    null) nor too large. A 15 % gain on one mirror, inside the budget on the sensor's own scale
+    (judge without the group: p 0.002 against the family's 3e-4), puts that sensor outside
+    through its group's contrast (a test of its own, the family split over three sensors and
+    one group), and the model with the gain is inside."""
+    prob, runs, preds, _, bud = _synthetic(n_runs=6, n=240)
+    bud.mirror = [np.array([0, 2]), np.array([1])]
+    rho = bud.mirror_rho()
+    b = bud.relative
+    f_qs = bud.band_hz[0]
+    rng = np.random.default_rng(21)
+    sig = prob.noise.sigma
+    qs = []
+    chol = {}
+    for _ in range(300):
+        z_g, z0, z2 = rng.normal(size=3)
+        scale = {0: b[0] * (math.sqrt(rho[0]) * z_g + math.sqrt(1 - rho[0]) * z0),
+                 2: b[2] * (math.sqrt(rho[2]) * z_g + math.sqrt(1 - rho[2]) * z2)}
+        for r in runs:
+            P = preds[r.id]
+            Y = P.copy()
+            for j in (0, 2):
+                S = np.abs(lowpass(P, f_qs, r.fs))[:, bud.section[j]].max(axis=1)
+                if r.id not in chol:
+                    tt = np.arange(len(r.t)) / r.fs
+                    K = np.exp(-np.abs(tt[:, None] - tt[None, :]) / (0.5 * r.t_cross))
+                    chol[r.id] = np.linalg.cholesky(K + 1e-10 * np.eye(len(tt)))
+                pc = b[j] * S * (chol[r.id] @ rng.normal(size=len(r.t)))
+                Y[:, j] = P[:, j] * (1 + scale[j]) + pc + sig[j] * rng.normal(size=len(r.t))
+            r.Y = Y
+        num, den, pcs = np.zeros(3), np.zeros(3), np.zeros(3)
+        for r in runs:
+            for j in (0, 2):
+                m, Pl, Rl = BG._split(prob, r, preds[r.id][:, j], r.Y[:, j] - preds[r.id][:, j],
+                                      j, "strain", bud.band_hz)[:3]
+                w = 1.0 / sig[j] ** 2
+                S = np.abs(lowpass(preds[r.id], f_qs, r.fs))[:, bud.section[j]].max(axis=1)
+                num[j] += float(Pl @ Rl) * w
+                den[j] += float(Pl @ Pl) * w
+                pcs[j] += b[j] ** 2 * BG._kernel_sum(w * Pl * S, 1 / r.fs, r.t_cross)
+        (g, q), = BG.mirror_contrasts(bud, num, den, pcs)
+        qs.append(q)
+    assert 0.7 < float(np.mean(qs)) < 1.3, np.mean(qs)
+
+    gain = np.array([1.15, 1.0, 1.0])
+    for r in runs:
+        P = preds[r.id]
+        r.Y = P * gain + sig * rng.normal(size=P.shape)
+    bud.mirror = None
+    alone = BG.judge(prob, runs, preds, bud, 1.0)
+    bud.mirror = [np.array([0, 2]), np.array([1])]
+    pair = BG.judge(prob, runs, preds, bud, 1.0)
+    assert not alone["S0"]["outside"] and pair["S0"]["outside"], (alone["S0"], pair["S0"])
+    assert pair["S0"]["mirror_p"] < 1e-3 / 4 < alone["S0"]["p"]
+    fitted = BG.judge(prob, runs, {k: v * gain for k, v in preds.items()}, bud, 1.0)
+    assert not any(v["outside"] for v in fitted.values()), fitted
+

@@ -97,6 +97,11 @@ SECTION_DX = 0.10            # sensors within a tenth of the span along it share
 TORSION_SD_MAX = math.log(2.0)   # the girders' torsion nuisance: at most a factor 2 per SD
 PROFILE_Z = (-2.0, -1.0, 0.0, 1.0, 2.0)   # a profiled nuisance's models, in its prior SDs
 PROFILE_DENSE = np.linspace(-2.0, 2.0, 81)  # where the profile is minimised (interpolated)
+#: SD of the part of a sensor's scale its mirror does not share (as-built differences of
+#: mirrored girders and gauges, root sum of squares: ASTM A6/A6M lets a rolled shape's weight,
+#: so its area, differ by 2.5 % from nominal, taken as two SDs; a gauge factor's tolerance,
+#: about 1 %; the gauge's placement and bonding, about 1 %)
+MIRROR_ASYMMETRY = 0.02
 
 SOURCES = {
     "idealisation": "grillage idealisation of a slab-on-girder bridge: strains and deflections "
@@ -121,6 +126,19 @@ class Budget:
                                                     # band's top (module docstring)
     band_noise: np.ndarray = None   # per sensor: the noise variance's share in the band
     section: list = None            # per sensor: the sensors of its cross-section (sections)
+    mirror: list = None             # groups of sensors the bridge's symmetry maps onto each
+                                    # other (mirror_groups); their scales share all but
+                                    # MIRROR_ASYMMETRY
+
+    def mirror_rho(self) -> np.ndarray:
+        """Per sensor, the share of its scale's variance common to its mirror group (0 for a
+        sensor with no mirror): ``1 - (MIRROR_ASYMMETRY / b_j)^2``."""
+        rho = np.zeros(len(self.sensors))
+        for g in self.mirror or []:
+            if len(g) > 1:
+                b = self.relative[g]
+                rho[g] = np.clip(1.0 - (MIRROR_ASYMMETRY / np.maximum(b, 1e-12)) ** 2, 0.0, 1.0)
+        return rho
 
     @property
     def dynamic(self) -> np.ndarray:
@@ -190,7 +208,7 @@ def measure(prob, base, runs, fw, scale=1.0):
                   wall_s=time.perf_counter() - t0,
                   dynamic_idealisation=IDEALISATION["accel"] * scale, band_hz=band,
                   band_noise=band_noise_fraction(runs, band),
-                  section=sections(sensors, b.span_m))
+                  section=sections(sensors, b.span_m), mirror=mirror_groups(b, sensors))
 
 
 def dynamic_band(fw, bridge, bkey):
@@ -244,7 +262,8 @@ def _kernel_sum(a, dt, ell):
 def _split(prob, r, P, R, j, kind, band):
     """One sensor in one run, as the error model reads it (module docstring): the
     quasi-static waveform (``P`` and the residual ``R`` low-passed at ``band[0]``, on the fit
-    window; none for an accelerometer) and the dynamic band's mean energy on the span (the
+    window; for an accelerometer its linear trend there, the projection of each on the
+    centred time) and the dynamic band's mean energy on the span (the
     part between ``band[0]`` and ``band[1]``) of the record, of the model whose residual
     ``R`` is (the record less ``R``) and of ``P`` (around which the covariance is built)."""
     f_qs, f_hi = band
@@ -253,7 +272,18 @@ def _split(prob, r, P, R, j, kind, band):
     on_span = m & (t <= r.arrival + r.t_cross)
     Y = np.where(m, r.Y[r.fit0:, j] - r.zero[j], 0.0)
     if kind == "accel":
-        Pl = Rl = None
+        # an accelerometer's slow datum is its linear trend on the fit window (the centred
+        # time, orthogonal to a constant, so an error of the zero does not enter): a bridge at
+        # rest before and after has no acceleration trend (the integral of a is the change of
+        # velocity), so a trend is its zero drifting; above it, the crossing's slow
+        # acceleration and a vehicle's body bounce near f_qs are left to the dynamic band
+        # (of the record and model low-passed at f_qs: the free vibration a short record ends
+        # in projects on a ramp by its phase, and a phase is the dynamic band's to judge)
+        tt = np.where(m, t - (float(t[m].mean()) if m.any() else 0.0), 0.0)
+        nrm = math.sqrt(float(tt @ tt))
+        phi = tt / nrm if nrm > 0 else tt
+        Pl = phi * float(phi @ np.where(m, lowpass(P, f_qs, r.fs), 0.0))
+        Rl = phi * float(phi @ np.where(m, lowpass(np.where(m, R, 0.0), f_qs, r.fs), 0.0))
     else:
         Pl = lowpass(P, f_qs, r.fs)
         Rl = np.where(m, lowpass(np.where(m, R, 0.0), f_qs, r.fs), 0.0)
@@ -293,6 +323,131 @@ def section_scale(P, budget, fs):
     for j, sec in enumerate(budget.section or []):
         if len(sec):
             out[:, j] = A[:, sec].max(axis=1)
+    return out
+
+
+def _close(a, b, rel=1e-3):
+    return abs(a - b) <= rel * max(abs(a), abs(b), 1e-300)
+
+
+def bridge_symmetries(bridge, tol_m=0.05):
+    """The maps of the span plane ``(x along the span, y)`` onto itself that the engineer's
+    bridge is symmetric under: the reflection across its middle girder line ``y -> 2 y_c - y``
+    (girder lines mirrored in position and section, the deck's edges too), the reflection
+    ``x -> L - x`` (diaphragms and stiffness changes mirrored along the span) and their
+    product, the half-turn about the deck's centre; on a skewed deck only the half-turn (a
+    parallelogram's one symmetry). Each map is ``(flip_x, flip_y)``; ``y_c`` the middle."""
+    g = bridge.girders
+    n = len(g)
+    y = np.array([gi.y_m for gi in g])
+    yc = 0.5 * (y[0] + y[-1])
+    across = all(abs((y[i] - yc) + (y[n - 1 - i] - yc)) <= tol_m
+                 and all(_close(getattr(g[i], f), getattr(g[n - 1 - i], f))
+                         for f in ("E_pa", "I_m4", "G_pa", "J_m4", "mass_kg_m")) for i in range(n))
+    if bridge.deck_left_y_m is not None and bridge.deck_right_y_m is not None:
+        across = across and abs((bridge.deck_left_y_m - yc) + (bridge.deck_right_y_m - yc)) <= tol_m
+    L = bridge.span_m
+
+    def along_ok(flip_y):
+        ds = [(d.x_m, d.EI_nm2, d.GJ_nm2) for d in bridge.diaphragms]
+        for x, ei, gj in ds:
+            if not any(abs(L - x - x2) <= tol_m and _close(ei, e2) and _close(gj, g2)
+                       for x2, e2, g2 in ds):
+                return False
+        for m in bridge.modifiers:
+            k2 = n - 1 - m.girder if flip_y else m.girder
+            if not any(m2.girder == k2 and abs(L - m.x_end_m - m2.x_start_m) <= tol_m
+                       and abs(L - m.x_start_m - m2.x_end_m) <= tol_m and _close(m.factor, m2.factor)
+                       for m2 in bridge.modifiers):
+                return False
+        return True
+
+    out = []
+    if abs(bridge.skew_rad) < 1e-9:
+        if across and not bridge.modifiers:
+            out.append((False, True))
+        if along_ok(False):
+            out.append((True, False))
+    if across and along_ok(True):
+        out.append((True, True))
+    return out, yc
+
+
+def mirror_groups(bridge, sensors, tol_m=0.15):
+    """Groups of sensors (index arrays; every sensor in one, most alone) that a symmetry of
+    the bridge (:func:`bridge_symmetries`) maps onto each other: the same kind, not an
+    accelerometer, at the mirrored position within ``tol_m`` (and ``tol_m / 3`` in height).
+    A grillage idealises mirrored girders alike, so their sensors' scale errors are shared;
+    a gauge's gain, or a girder's loss, shows as a difference between them."""
+    maps, yc = bridge_symmetries(bridge)
+    L = bridge.span_m
+    parent = list(range(len(sensors)))
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for fx, fy in maps:
+        for i, s in enumerate(sensors):
+            if s.kind == "accel":
+                continue
+            xm = L - s.x_m if fx else s.x_m
+            ym = 2 * yc - s.y_m if fy else s.y_m
+            for k, t in enumerate(sensors):
+                if (k != i and t.kind == s.kind and abs(t.x_m - xm) <= tol_m
+                        and abs(t.y_m - ym) <= tol_m and abs(t.z_m - s.z_m) <= tol_m / 3):
+                    parent[root(i)] = root(k)
+    groups = {}
+    for i in range(len(sensors)):
+        groups.setdefault(root(i), []).append(i)
+    return [np.array(v, int) for v in groups.values()]
+
+
+def _mirror_correction(pr, pp, b, rho):
+    """``u^T (I + U^T A^-1 U)^-1 u`` for the scales of one mirror group: each sensor's
+    prediction ``p_j`` scaled by an SD ``b_j sqrt(1 - rho_j)`` of its own and ``b_j
+    sqrt(rho_j)`` shared by the group (``pr_j = p_j^T A^-1 r``, ``pp_j = p_j^T A^-1 p_j``
+    over all runs, ``A`` the rest of the covariance, block-diagonal per sensor). For one
+    sensor it is ``pr^2 / (1 / b^2 + pp)``."""
+    pr, pp, b, rho = (np.asarray(v, float) for v in (pr, pp, b, rho))
+    k = len(pr)
+    a_i = b * np.sqrt(1.0 - rho)
+    a_s = b * np.sqrt(rho)
+    M = np.eye(k + 1)
+    M[:k, :k] += np.diag(a_i * a_i * pp)
+    M[k, k] += float(np.sum(a_s * a_s * pp))
+    M[:k, k] = M[k, :k] = a_i * a_s * pp
+    u = np.concatenate([a_i * pr, [float(np.sum(a_s * pr))]])
+    return float(u @ np.linalg.solve(M, u))
+
+
+def mirror_contrasts(budget, num, den, pc):
+    """Per mirror group (:func:`mirror_groups`), the chi-square of its sensors' scales
+    differing from each other: each sensor's quasi-static residual as a scale of its
+    prediction common to every run, ``s_j = sum P w R / sum P w P``, of covariance ``V = diag(1
+    / den_j + pc_j / den_j^2) + B`` (the noise's and each crossing's discrepancy's share, the
+    latter ``pc_j = b_j^2 sum_r (w P S)^T K_l (w P S)``; ``B_jk = b_j b_k`` times 1 or
+    ``sqrt(rho_j rho_k)``, the scales the budget allows), less its common part: ``s^T V^-1 s -
+    (1^T V^-1 s)^2 / 1^T V^-1 1``, chi-square with ``len(g) - 1`` degrees under the budget.
+    A grillage idealises mirrored girders alike, so a gauge's gain or a girder's loss shows
+    here where each sensor alone is inside. Returns [(indices, q)]."""
+    rho = budget.mirror_rho()
+    b = budget.relative
+    out = []
+    for g in budget.mirror or []:
+        g = np.array([int(j) for j in g if den[int(j)] > 0], int)
+        if len(g) < 2:
+            continue
+        sj = num[g] / den[g]
+        C = np.sqrt(np.outer(rho[g], rho[g]))
+        np.fill_diagonal(C, 1.0)
+        Vm = np.diag(1.0 / den[g] + pc[g] / den[g] ** 2) + np.outer(b[g], b[g]) * C
+        Vi_s = np.linalg.solve(Vm, sj)
+        Vi_1 = np.linalg.solve(Vm, np.ones(len(g)))
+        q = float(sj @ Vi_s - (Vi_1 @ sj) ** 2 / float(Vi_1.sum()))
+        out.append((g, max(q, 0.0)))
     return out
 
 
@@ -427,6 +582,7 @@ def judge(prob, runs, preds, budget, f1_hz, alpha=ALPHA_FAMILY, e_g=None, prior=
     As = np.zeros(ns)
     dyn = [[] for _ in range(ns)]
     dvg = [[] for _ in range(ns)]
+    sc_num, sc_den, sc_pc = np.zeros(ns), np.zeros(ns), np.zeros(ns)   # mirror contrasts
     nus, prof = _loadings(e_g, budget)
     for r in runs:
         P = preds[r.id][r.fit0:]
@@ -454,11 +610,16 @@ def judge(prob, runs, preds, budget, f1_hz, alpha=ALPHA_FAMILY, e_g=None, prior=
             if Pl is None or m.sum() < 5:
                 continue
             w = 1.0 / (sig[j] ** 2 * tau[j])
-            c = float(prob.noise.qs_fraction[j]) / tau[j]
             N = float(m.sum())
-            k_ind = max(N * 2 * f_qs * dt, 1.0)        # independent samples below f_qs
+            if s.kind == "accel":
+                # the trend: one noise degree of freedom per run (_split)
+                c, N, k_ind, Sj = 1.0, 1.0, 1.0, np.abs(Pl)
+            else:
+                c = float(prob.noise.qs_fraction[j]) / tau[j]
+                k_ind = max(N * 2 * f_qs * dt, 1.0)        # independent samples below f_qs
+                Sj = Ssec[:, j]
             ell = max(0.5 * r.t_cross, 2 * dt)
-            a = np.where(m, (b[j] * Ssec[:, j]) ** 2 * w, 0.0)
+            a = np.where(m, (b[j] * Sj) ** 2 * w, 0.0)
             A = float(a.sum())
             q_qs = float(np.sum(Rl[m] ** 2) * w)
             Q[j] += q_qs
@@ -468,6 +629,21 @@ def judge(prob, runs, preds, budget, f1_hz, alpha=ALPHA_FAMILY, e_g=None, prior=
             V[j] += 2 * (c * N) ** 2 / k_ind + 4 * A * c * N / k_ind + 2 * _kernel_sum(a, dt, ell)
             As[j] += float(np.sum(np.where(m, (b[j] * Pl) ** 2 * w, 0.0)))  # the shared scale
             S[j] += float(np.sum(Pl[m] ** 2) * w)
+            if s.kind != "accel":
+                wp = np.where(m, Pl * w, 0.0)
+                sc_num[j] += float(wp @ np.where(m, Rl, 0.0))
+                sc_den[j] += float(wp @ np.where(m, Pl, 0.0))
+                sc_pc[j] += b[j] ** 2 * _kernel_sum(wp * Sj, dt, 2.0 * ell)
+    # each mirror group's contrast is a test of its own (the family split over the sensors
+    # and the groups): a gauge's gain or a girder's loss shows there where each sensor's own
+    # scale is inside its budget
+    p_mirror = {}
+    contrasts = mirror_contrasts(budget, sc_num, sc_den, sc_pc)
+    for g, q_c in contrasts:
+        p_c = float(stats.chi2.sf(q_c, len(g) - 1))
+        for j in g:
+            p_mirror[int(j)] = (p_c, float(q_c))
+    n_tests = ns + len(contrasts)
     out = {}
     for j, s in enumerate(sensors):
         Q[j] += _shared(dvg[j], ns)
@@ -482,9 +658,11 @@ def judge(prob, runs, preds, budget, f1_hz, alpha=ALPHA_FAMILY, e_g=None, prior=
             ex = 0.5 * math.sqrt(float(np.mean(np.square(dyn[j])))) if dyn[j] else 0.0
         else:
             ex = math.sqrt(max(Qq[j] - En[j], 0.0) / max(S[j], 1e-300))
+        p_c, q_c = p_mirror.get(j, (1.0, 0.0))
         out[s.id] = {"Q": float(Q[j]), "expected": float(EE), "p": p,
-                     "outside": bool(p < alpha / ns), "excess": float(ex),
-                     "budget": float(b[j] if s.kind != "accel" else budget.dynamic[j])}
+                     "outside": bool(min(p, p_c) < alpha / n_tests), "excess": float(ex),
+                     "budget": float(b[j] if s.kind != "accel" else budget.dynamic[j]),
+                     "mirror_q": q_c, "mirror_p": p_c}
     return out
 
 
@@ -569,7 +747,7 @@ def _quad_form(prob, runs, preds, resid, budget, f1_hz, parts=None, e_g=None, fr
                 continue
             ell = max(0.5 * r.t_cross, 2 * dt)
             w = np.where(m, 1.0 / (sig[j] ** 2 * tau[j]), 0.0)
-            Dg = b[j] * Ssec[:, j]
+            Dg = b[j] * (np.abs(Pl) if s.kind == "accel" else Ssec[:, j])
             ab = _ou_precision_banded(len(Rl), math.exp(-dt / ell))
             ab[1] += Dg * Dg * w
 
@@ -586,11 +764,24 @@ def _quad_form(prob, runs, preds, resid, budget, f1_hz, parts=None, e_g=None, fr
             acc = shared.setdefault(j, [0.0, 0.0])
             acc[0] += float(Pm @ Ad)
             acc[1] += float(Pm @ ainv(Pm))
-    for j, (pr, pp) in shared.items():
-        if b[j] > 0:
-            total -= pr ** 2 / (1.0 / b[j] ** 2 + pp)
-            if parts is not None:
-                parts[(sensors[j].id, "quasi_static")] -= pr ** 2 / (1.0 / b[j] ** 2 + pp)
+    # the scales common to every run: one per sensor, shared with its mirrors (mirror_groups)
+    rho = budget.mirror_rho()
+    groups = budget.mirror or [np.array([j]) for j in range(len(sensors))]
+    for g in groups:
+        g = [int(j) for j in g if int(j) in shared and b[int(j)] > 0]
+        if not g:
+            continue
+        if len(g) == 1:
+            j = g[0]
+            pr, pp = shared[j]
+            corr = pr ** 2 / (1.0 / b[j] ** 2 + pp)
+        else:
+            corr = _mirror_correction([shared[j][0] for j in g], [shared[j][1] for j in g],
+                                      b[g], rho[g])
+        total -= corr
+        if parts is not None:
+            for j in g:
+                parts[(sensors[j].id, "quasi_static")] -= corr / len(g)
     # the dynamic data and the first frequency share one frequency nuisance (the frequency
     # budget, one SD of which moves the model's first frequency by budget.frequency and the
     # energies by the secants e_g)
@@ -798,7 +989,7 @@ def first_mode_damping(bridge) -> float:
 
 
 def evidence_beyond_budget(prob, runs, preds, preds_without, budget, f1_hz, freq=(None, None),
-                           e_g=None, damp=(None, None), freq_cost=(0.0, 0.0)):
+                           e_g=None, damp=(None, None), freq_cost=(0.0, 0.0), only=None):
     """The chi-square a mechanism buys under the error model (module docstring): the
     quadratic form of the residual without it less that with it, both with the covariance
     around the model with it (``preds``), the first frequency a datum of each
@@ -818,7 +1009,7 @@ def evidence_beyond_budget(prob, runs, preds, preds_without, budget, f1_hz, freq
     evidence is then ``Q_without + cost_without - Q_with - cost_with``.
 
     A sensor outside the budget under both models (:func:`judge` on ``runs``) is left out of
-    both forms."""
+    both forms; with ``only`` (sensor indices), every sensor but those is left out too."""
     def resid(pp):
         return {r.id: r.Y - r.zero[None, :] - pp[r.id] for r in runs}
     # a sensor outside the budget under both models carries no evidence about the difference
@@ -828,6 +1019,8 @@ def evidence_beyond_budget(prob, runs, preds, preds_without, budget, f1_hz, freq
     jo = judge(prob, runs, preds_without, budget, f1_hz, e_g=e_g)
     skip = {j for j, s in enumerate(prob.ctx.sensors)
             if s.id in jw and jw[s.id]["outside"] and jo[s.id]["outside"]}
+    if only is not None:
+        skip |= set(range(len(prob.ctx.sensors))) - set(only)
     return (_quad_form(prob, runs, preds, resid(preds_without), budget, f1_hz, e_g=e_g,
                        freq=freq[1], damp=damp[1], skip=skip)
             - _quad_form(prob, runs, preds, resid(preds), budget, f1_hz, e_g=e_g, freq=freq[0],
@@ -862,7 +1055,7 @@ def parameter_variance(prob, runs, A, pred_w, budget):
     b = budget.relative
     b_dyn = budget.dynamic
     f_qs, f_hi = budget.band_hz
-    qs = np.array([s.kind != "accel" for s in sensors])
+    qs = np.array([s.kind != "accel" for s in sensors])   # an accelerometer's trend: no budget
     common = np.zeros((ns, m))
     amplitude = np.zeros((ns, m))
     var = np.zeros(m)
@@ -887,6 +1080,10 @@ def parameter_variance(prob, runs, A, pred_w, budget):
         kern = np.exp(-np.abs(np.arange(-M, M + 1)) * dt / ell)
         KX = fftconvolve(X, kern[:, None], mode="full", axes=0)[M:M + nt]
         var += np.sum(X * KX, axis=0).reshape(ns, m).sum(axis=0)
-    var += np.sum((b[:, None] * common) ** 2, axis=0)
+    rho = budget.mirror_rho()
+    own = b[:, None] * np.sqrt(1.0 - rho)[:, None] * common
+    var += np.sum(own ** 2, axis=0)
+    for g in budget.mirror or [np.array([j]) for j in range(ns)]:
+        var += np.sum(b[g, None] * np.sqrt(rho[g])[:, None] * common[g], axis=0) ** 2
     var += np.sum((b_dyn[:, None] * amplitude) ** 2, axis=0)
     return var

@@ -18,6 +18,15 @@ from .locate import (Noise, load_runs, pooled_noise, provisional_zero,
 from .select import (A_MIN, EPS_PRIOR, MAX_MECHANISMS, PRIOR_BASED, SCREEN_TOP, Fitter,
                      Problem, Screener, consistency)
 
+#: candidates fitted per round when the slots of absorbed mechanisms are refilled (ranked by
+#: their evidence beyond the budget, which costs two simulations per run each)
+REFILL_TOP = 6
+#: the span's idealisation as a length (m): a grillage puts each support's line of action at
+#: the bearing's centre line, a real bearing anywhere on its pad (steel-reinforced elastomeric
+#: pads are typically 9-14 in long along the girder: half of 12 in), so a crossing's time scale
+#: is known to this share of the span only and a common speed factor within it is a nuisance
+SPAN_IDEALISATION_M = 0.15
+
 
 def _load_inputs(bridge, recordings):
     from ..bridge import Bridge
@@ -353,106 +362,135 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
                             "from": "decay"})
             log(f"  damping from the decay: {ratio:.4f} (decay chi-square {d_decay:.1f}, "
                 f"penalty {scr.penalty(damp_c):.1f})")
-    while len(active) < max_mechanisms:
-        ids = {c.id for c, _ in active}
-        if active:
-            sc = scr.screen_all(cands, r_cur, skip_ids=ids)
-            if "girder_damage" not in ids:
-                sc += scr.damage(r_cur)
-        else:
-            sc = screens
-        sc = [s for s in sc if s.cand.id not in ids and s.dbic > 0
-              and (not np.isfinite(s.effect_sigma) or s.effect_sigma >= 0.5 * A_MIN)]
-        best_per_id = {}
-        for s in sorted(sc, key=lambda s: -s.dbic):
-            best_per_id.setdefault(s.cand.id, s)
-        top = sorted(best_per_id.values(), key=lambda s: -s.dbic)[:SCREEN_TOP]
-        if not top:
-            break
-        def trial_fit(s):
-            trial = active + [(s.cand, s.x)]
-            if s.cand.id == "added_mass" and psf_from_f1 is not None:
-                # frequencies as data: start where the records' first frequency says (a
-                # waveform fit from a small step cannot wrap a phase many cycles over)
-                p0 = s.cand.params[0]
-                trial = active + [(s.cand, np.array([float(np.clip(psf_from_f1, p0.lo, p0.hi))]))]
-            kin = s.cand.id in ("speed_error", "lateral_offset")
-            keep_kin = {r.id: (r.dspeed, r.dlane, r.arrival) for r in cal}
-            if kin and s.note == "grid":
-                # start where the exact screen found it, each run's deviation as it is, the
-                # arrivals re-fitted there (Screener.exact)
-                st_g = MM.realise(ctx, active + [(s.cand, s.x)])
-                for r in cal:
-                    r.arrival = prob._arrival_chi2(st_g, r, coarse=True)[1]
-                trial = active + [(s.cand, np.asarray(s.x, float))]
-            elif kin:
-                # start from what the runs' free estimates say in common
-                what = "speed" if s.cand.id == "speed_error" else "lane"
-                common, rest = prob.common_kinematic(cal, what)
-                x0 = math.exp(common) if what == "speed" else common / MM.IN
-                p0 = s.cand.params[0]
-                trial = active + [(s.cand, np.array([float(np.clip(x0, p0.lo, p0.hi))]))]
-                for r in cal:
-                    if r.id in rest:
-                        if what == "speed":
-                            r.dspeed = rest[r.id]
-                        else:
-                            r.dlane = rest[r.id]
-            J_init = None
-            if s.J is not None and all(getattr(c, "_J", None) is not None for c, _ in active):
-                J_init = np.column_stack([-c._J for c, _ in active] + [-s.J])
-            # a speed or path error is judged with each run's speed and path free within its
-            # note's precision (what the note allows is a nuisance)
-            fr = fitter.fit(trial, J_init=J_init, max_nfev=8, with_sd=False, kinematic=kin)
-            for r in cal:
-                r.dspeed, r.dlane, r.arrival = keep_kin[r.id]
-            eff, where = effect_of(prob, cal, fr, s.cand)
-            return dataclasses.replace(fr, active=None), eff, where, fw.n_sims, fw.sim_s
-
-        # the round's trial fits are independent of each other (on the cores, ._parallel)
-        from ._parallel import run_all
-        n0, s0 = fw.n_sims, fw.sim_s
-        done = run_all([lambda s=s: trial_fit(s) for s in top])
-        serial = fw.n_sims != n0
-        trials = []
-        for s, (fr, eff, where, n_end, s_end) in zip(top, done):
-            if not serial:
-                fw.n_sims += n_end - n0
-                fw.sim_s += s_end - s0
-            trial_cands = [c for c, _ in active] + [s.cand]
-            fr.active = [(c, x) for c, x in zip(trial_cands, fr.x)]
-            fr.effect_sigma, fr.effect_where = eff, where
-            dchi2 = current.chi2 - fr.chi2
-            dbic = dchi2 - scr.penalty(s.cand)
-            trials.append((dbic, dchi2, fr, s))
-            tried[s.cand.label] = {"dchi2": dchi2, "dbic": dbic, "effect_sigma": eff,
-                                   "x": [float(v) for v in np.atleast_1d(fr.x[-1])]}
-            log(f"  trial {s.cand.label}: dchi2 {dchi2:.1f} dBIC {dbic:.1f} effect {eff:.2f} sigma "
-                f"x {np.round(fr.x[-1], 4)} ({fr.nfev} evals, {fr.wall_s:.1f} s)")
-        trials.sort(key=lambda t: -t[0])
-        dbic, dchi2, fr, s = trials[0]
-        within_notes = False
-        if s.cand.id in ("speed_error", "lateral_offset"):
-            # a speed or path that differs from the notes by less than they are written to is
-            # a nuisance, not a contradiction of the notes
-            xv = float(np.atleast_1d(fr.x[-1])[0])
-            # (within the tightest note: a larger change contradicts at least that one)
-            if s.cand.id == "speed_error":
-                prec = min((r.speed_prec for r in cal if not r.speed_blank), default=0.0)
-                within_notes = abs(math.log(xv)) <= prec
+    def select(active, current, r_cur, exclude=frozenset(), rank=None, top_k=SCREEN_TOP):
+        """Forward selection from ``active`` (fitted as ``current``, its whitened residual
+        ``r_cur``): each round screens the candidates not yet in (nor in ``exclude``: labels,
+        or ids excluded whatever their choice), fits the best ``top_k`` and accepts the best
+        by its BIC gain, up to ``max_mechanisms``; with ``rank(fit, mechanisms)`` (the gain
+        beyond the budget less the penalty), by that instead, where it is positive.
+        Returns (active, current, r_cur)."""
+        while len(active) < max_mechanisms:
+            ids = {c.id for c, _ in active}
+            if active:
+                sc = scr.screen_all(cands, r_cur, skip_ids=ids)
+                if "girder_damage" not in ids | set(exclude):
+                    sc += scr.damage(r_cur)
             else:
+                sc = screens
+            sc = [s for s in sc if s.cand.id not in ids and s.dbic > 0
+                  and s.cand.label not in exclude and s.cand.id not in exclude
+                  and (not np.isfinite(s.effect_sigma) or s.effect_sigma >= 0.5 * A_MIN)]
+            best_per_id = {}
+            for s in sorted(sc, key=lambda s: -s.dbic):
+                best_per_id.setdefault(s.cand.id, s)
+            top = sorted(best_per_id.values(), key=lambda s: -s.dbic)[:top_k]
+            if not top:
+                break
+            def trial_fit(s):
+                trial = active + [(s.cand, s.x)]
+                if s.cand.id == "added_mass" and psf_from_f1 is not None:
+                    # frequencies as data: start where the records' first frequency says (a
+                    # waveform fit from a small step cannot wrap a phase many cycles over)
+                    p0 = s.cand.params[0]
+                    trial = active + [(s.cand, np.array([float(np.clip(psf_from_f1, p0.lo, p0.hi))]))]
+                kin = s.cand.id in ("speed_error", "lateral_offset")
+                keep_kin = {r.id: (r.dspeed, r.dlane, r.arrival) for r in cal}
+                if kin and s.note == "grid":
+                    # start where the exact screen found it, each run's deviation as it is, the
+                    # arrivals re-fitted there (Screener.exact)
+                    st_g = MM.realise(ctx, active + [(s.cand, s.x)])
+                    for r in cal:
+                        r.arrival = prob._arrival_chi2(st_g, r, coarse=True)[1]
+                    trial = active + [(s.cand, np.asarray(s.x, float))]
+                elif kin:
+                    # start from what the runs' free estimates say in common
+                    what = "speed" if s.cand.id == "speed_error" else "lane"
+                    common, rest = prob.common_kinematic(cal, what)
+                    x0 = math.exp(common) if what == "speed" else common / MM.IN
+                    p0 = s.cand.params[0]
+                    trial = active + [(s.cand, np.array([float(np.clip(x0, p0.lo, p0.hi))]))]
+                    for r in cal:
+                        if r.id in rest:
+                            if what == "speed":
+                                r.dspeed = rest[r.id]
+                            else:
+                                r.dlane = rest[r.id]
+                J_init = None
+                if s.J is not None and all(getattr(c, "_J", None) is not None for c, _ in active):
+                    J_init = np.column_stack([-c._J for c, _ in active] + [-s.J])
+                # a speed or path error is judged with each run's speed and path free within its
+                # note's precision (what the note allows is a nuisance)
+                fr = fitter.fit(trial, J_init=J_init, max_nfev=8, with_sd=False, kinematic=kin)
+                for r in cal:
+                    r.dspeed, r.dlane, r.arrival = keep_kin[r.id]
+                eff, where = effect_of(prob, cal, fr, s.cand)
+                score = (rank(fr, [c for c, _ in active] + [s.cand]) if rank is not None
+                         else None)
+                return (dataclasses.replace(fr, active=None), eff, where, fw.n_sims, fw.sim_s,
+                        score)
+
+            # the round's trial fits are independent of each other (on the cores, ._parallel)
+            from ._parallel import run_all
+            n0, s0 = fw.n_sims, fw.sim_s
+            done = run_all([lambda s=s: trial_fit(s) for s in top])
+            serial = fw.n_sims != n0
+            trials = []
+            for s, (fr, eff, where, n_end, s_end, score) in zip(top, done):
+                if not serial:
+                    fw.n_sims += n_end - n0
+                    fw.sim_s += s_end - s0
+                trial_cands = [c for c, _ in active] + [s.cand]
+                fr.active = [(c, x) for c, x in zip(trial_cands, fr.x)]
+                fr.effect_sigma, fr.effect_where = eff, where
+                dchi2 = current.chi2 - fr.chi2
+                dbic = dchi2 - scr.penalty(s.cand)
+                trials.append((dbic if score is None else score, dchi2, fr, s))
+                tried[s.cand.label] = {"dchi2": dchi2, "dbic": dbic, "effect_sigma": eff,
+                                       "x": [float(v) for v in np.atleast_1d(fr.x[-1])]}
+                log(f"  trial {s.cand.label}: dchi2 {dchi2:.1f} dBIC {dbic:.1f} effect {eff:.2f} sigma "
+                    f"x {np.round(fr.x[-1], 4)} ({fr.nfev} evals, {fr.wall_s:.1f} s)"
+                    + ("" if score is None else f"; beyond the budget, less the penalty {score:.1f}"))
+            trials.sort(key=lambda t: -t[0])
+
+            def within_notes(fr, s):
+                """A speed or path that differs from the notes by less than they are written to
+                is a nuisance, not a contradiction of the notes (within the tightest note: a
+                larger change contradicts at least that one); a common speed factor also
+                within what the span's idealisation leaves (its time scale: the support's line
+                of action anywhere on the bearing, SPAN_IDEALISATION_M of the span)."""
+                if s.cand.id not in ("speed_error", "lateral_offset"):
+                    return False
+                xv = float(np.atleast_1d(fr.x[-1])[0])
+                if s.cand.id == "speed_error":
+                    prec = min((r.speed_prec for r in cal if not r.speed_blank), default=0.0)
+                    return abs(math.log(xv)) <= math.hypot(prec, SPAN_IDEALISATION_M / b.span_m)
                 prec = min((r.lane_prec for r in cal if not r.lane_blank), default=0.0)
-                within_notes = abs(xv * MM.IN) <= prec
-        if dbic <= 0 or fr.effect_sigma < A_MIN or within_notes:
-            history.append({"rejected": s.cand.label, "dbic": dbic, "effect_sigma": fr.effect_sigma})
-            break
-        s.cand._J = s.J
-        active = [(c, x) for (c, _), x in zip(fr.active, fr.x)]
-        history.append({"accepted": s.cand.label, "dbic": dbic, "dchi2": dchi2,
-                        "effect_sigma": fr.effect_sigma, "where": fr.effect_where})
-        current = fr
-        fr.apply(cal)
-        r_cur = settle(active, current)
+                return abs(xv * MM.IN) <= prec
+
+            # the best trial that is not a nuisance (a trial within the notes is passed over:
+            # the next may be physics)
+            nuisance = [within_notes(t[2], t[3]) for t in trials]
+            ok = [t for t, nu in zip(trials, nuisance) if not nu]
+            for t, nu in zip(trials, nuisance):
+                if nu:
+                    history.append({"rejected": t[3].cand.label, "dbic": t[0],
+                                    "effect_sigma": t[2].effect_sigma, "why": "within the notes"})
+            if not ok or ok[0][0] <= 0 or ok[0][2].effect_sigma < A_MIN:
+                if ok:
+                    history.append({"rejected": ok[0][3].cand.label, "dbic": ok[0][0],
+                                    "effect_sigma": ok[0][2].effect_sigma})
+                break
+            dbic, dchi2, fr, s = ok[0]
+            s.cand._J = s.J
+            active = [(c, x) for (c, _), x in zip(fr.active, fr.x)]
+            history.append({"accepted": s.cand.label, "dbic": dbic, "dchi2": dchi2,
+                            "effect_sigma": fr.effect_sigma, "where": fr.effect_where})
+            current = fr
+            fr.apply(cal)
+            r_cur = settle(active, current)
+        return active, current, r_cur
+
+    active, current, r_cur = select(active, current, r_cur)
     timing["selection_s"] = time.perf_counter() - t0
 
     # ---------------------------------------------------------------- the error model's helpers
@@ -525,7 +563,9 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         active = [(c, x) for (c, _), x in zip(current.active, current.x)]
     first = None              # the first pass, where the named model is refitted
     base_once = {}
-    for pass_ in range(2):
+    refilled = False          # whether the slots of mechanisms the budget absorbed were refilled
+    refit_next = True         # whether a pass may still be followed by the named model's refit
+    for pass_ in range(4):       # at most: first, named refit, refill, named refit
         if active:
             final = fitter.fit(active, max_nfev=8, with_sd=True, kinematic=True,
                                frequency_sd=bud.frequency, budget=bud)
@@ -690,18 +730,79 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
                                                   f_named, prior_share(named))
         mp = magnitude_phase_rows(runs, sensors, pb, pa)
         timing["show_s"] = time.perf_counter() - t0
-        if pass_ or not named or len(named) == len(active):
+        absorbed = [c for c, _ in active if not material[c.label][2]]
+        refill = (not refilled and verdict == "unexplained" and bool(absorbed)
+                  and len(named) < max_mechanisms
+                  and any(v.get("after", {}).get("outside") for k, v in budget_rep.items()
+                          if k != "first_frequency"))
+        if pass_ == 3 or not refill and (not refit_next or not named
+                                          or len(named) == len(active)):
             break
+        if first is None:
+            first = {"active": active, "final": final, "material": material,
+                     "named": {c.label for c, _ in named}, "verdict": verdict,
+                     "shown": (st_final, pa, fit, ok_after, worst_after, cells1, modal, named,
+                               demoted, verdict, budget_rep, mp, nuis_a)}
+        t0 = time.perf_counter()
+        if refill:
+            # the residual is unexplained and some fitted mechanisms are absorbed by the budget:
+            # their slots went to what the noise alone could not tell from model form. The
+            # selection is run again from the named mechanisms with the absorbed ones left out
+            # (at their location: an absorbed gauge's gain leaves the other gauges' open), its
+            # trials ranked by their evidence beyond the budget on the sensors the named model
+            # leaves outside it (what is to be explained), so that a mechanism the first
+            # selection ranked below them is tried
+            refilled = True
+            exclude = {c.label for c in absorbed} | {c.id for c in absorbed
+                                                     if c.id == "girder_damage"}
+            log("  unexplained, the budget absorbing " + ", ".join(c.label for c in absorbed)
+                + ": the selection again from the named model without them")
+            if named:
+                current = fitter.fit(list(named), max_nfev=8, with_sd=False)
+            else:
+                current = dataclasses.replace(base_fit, active=[], x=[], sd=None)
+            current.apply(cal)
+            r_cur = settle(list(named), current)
+            esd_ref = esd_a
+            # the sensors the named model leaves outside the budget: what the slots are for
+            outside_idx = [j for j, s_ in enumerate(sensors)
+                           if budget_rep.get(s_.id, {}).get("after", {}).get("outside")]
+
+            def beyond_budget(fr, mechs):
+                """A trial's evidence beyond the budget less its penalty (its own nuisances;
+                the dynamic data's secants of the model just shown): the noise alone ranked
+                the absorbed mechanisms first."""
+                keep = {r.id: (r.arrival, r.dspeed, r.dlane) for r in cal}
+                fr.apply(cal)
+                act = list(zip(mechs, fr.x))
+                st_w, st_o = MM.realise(ctx, act), MM.realise(ctx, act[:-1])
+                p_w = {r.id: prob.predict(st_w, r)[0] for r in cal}
+                p_o = {r.id: prob.predict(st_o, r)[0] for r in cal}
+                for r in cal:
+                    r.arrival, r.dspeed, r.dlane = keep[r.id]
+                return (BG.evidence_beyond_budget(prob, cal, p_w, p_o, bud, f1, e_g=esd_ref,
+                                                  only=outside_idx)
+                        - scr.penalty(mechs[-1]))
+
+            new_active, current, r_cur = select(list(named), current, r_cur, exclude,
+                                                rank=beyond_budget, top_k=REFILL_TOP)
+            if len(new_active) > len(named):
+                if any(c.id == "girder_damage" for c, _ in new_active[len(named):]):
+                    current = scr.refine_damage(fitter, current, log=log)
+                    current.apply(cal)
+                    new_active = [(c, x) for (c, _), x in zip(current.active, current.x)]
+                active = new_active
+                refit_next = True
+                continue
+            if not named or len(named) == len(active):
+                final.apply(cal)          # nothing new: this pass stands
+                break
         # the named model is a subset of the fitted one (mechanisms the budget absorbs or
         # falsified together): refit it alone and show and judge it again, so that the
         # named values are not those fitted beside the mechanisms not named
         log("  refit the named model: " + ", ".join(c.label for c, _ in named))
-        first = {"active": active, "final": final, "material": material,
-                 "named": {c.label for c, _ in named}, "verdict": verdict,
-                 "shown": (st_final, pa, fit, ok_after, worst_after, cells1, modal, named,
-                           demoted, verdict, budget_rep, mp, nuis_a)}
         active = list(named)
-        t0 = time.perf_counter()
+        refit_next = False
     if first is not None and verdict == "unexplained" == first["verdict"]:
         # unexplained before and after the refit: the first pass is reported, its fitted
         # mechanisms the partial explanation (what helps most, not the named subset alone)
@@ -932,8 +1033,8 @@ def materiality(prob, runs, pb, pa, bud, f1, modal, fit, any_active, e_g=(None, 
     rep = bud.report()
     for sid, v in rep.items():
         if sid in jb:
-            v["before"] = {k: jb[sid][k] for k in ("excess", "p", "outside")}
-            v["after"] = {k: ja[sid][k] for k in ("excess", "p", "outside")}
+            v["before"] = {k: jb[sid][k] for k in ("excess", "p", "outside", "mirror_p")}
+            v["after"] = {k: ja[sid][k] for k in ("excess", "p", "outside", "mirror_p")}
     rep["first_frequency"].update({"limit": f_lim, "before": {"misfit": fb_mis, "outside": not fb_in},
                                    "after": {"misfit": fa_mis, "outside": not fa_in}})
     return verdict, rep, [k for k, v in jb.items() if v["outside"]]

@@ -21,6 +21,14 @@ def _f(v, nd=6):
     return v
 
 
+def _outside(v):
+    """The text report's mark of a sensor outside the budget: its own test, or its mirror
+    group's (budget.mirror_contrasts) where that is the smaller p."""
+    if not v.get("outside"):
+        return ""
+    return " OUTSIDE" + (" (mirror)" if v.get("mirror_p", 1.0) < v.get("p", 1.0) else "")
+
+
 def _clean(o):
     if isinstance(o, dict):
         return {str(k): _clean(v) for k, v in o.items()}
@@ -221,9 +229,9 @@ class DiagnosisResult:
                 L.append(f"    {sid:<8} budget {100 * v['relative']:5.2f} % (disc "
                          f"{100 * src['discretisation']:.2f} + ideal {100 * src['idealisation']:.1f})"
                          f"  excess before {100 * v['before']['excess']:6.2f} %"
-                         f"{' OUTSIDE' if v['before']['outside'] else '        '}"
+                         f"{_outside(v['before']) or '        '}"
                          f"  after {100 * v['after']['excess']:6.2f} %"
-                         f"{' OUTSIDE' if v['after']['outside'] else ''}")
+                         f"{_outside(v['after'])}")
         if self.within_budget:
             L.append("[[Within the budget]] fitted, but its evidence does not survive the "
                      "model-form budget (chi-square beyond the budget against the BIC penalty): "
