@@ -422,3 +422,15 @@ def test_mirror_contrast_is_chi_square_under_the_budget_and_finds_one_gain():
     fitted = BG.judge(prob, runs, {k: v * gain for k, v in preds.items()}, bud, 1.0)
     assert not any(v["outside"] for v in fitted.values()), fitted
 
+
+def test_profile_minimum_is_the_nuisance_profiled_at_its_prior_cost():
+    """budget.profile_minimum: for ``v(z) = a (z - z0)^2 + c`` given at PROFILE_Z the minimum
+    of ``v + z^2`` is ``c + a z0^2 / (1 + a)`` at ``z = a z0 / (1 + a)`` (to the dense grid's
+    resolution, 0.05: at most ``(1 + a) 0.025^2``); where that lies beyond the profile's two
+    SDs the minimum is at the edge, ``v(2) + 4``."""
+    z = np.asarray(BG.PROFILE_Z)
+    for a, z0, c in ((3.0, 1.2, 5.0), (0.5, -0.8, -2.0), (10.0, 0.3, 0.0)):
+        got = BG.profile_minimum(a * (z - z0) ** 2 + c)
+        assert got == pytest.approx(c + a * z0 ** 2 / (1 + a), abs=(1 + a) * 0.025 ** 2 + 1e-9)
+    a, z0 = 40.0, 5.0
+    assert BG.profile_minimum(a * (z - z0) ** 2) == pytest.approx(a * 9.0 + 4.0, rel=1e-9)

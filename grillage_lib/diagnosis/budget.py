@@ -493,6 +493,16 @@ def energy_profile(prob, runs, preds_z, budget, f1_load):
     return EnergyProfile(e, float(f1_load))
 
 
+def profile_minimum(values):
+    """``min_z [v(z) + z^2]`` over ``PROFILE_DENSE`` for a quantity ``values`` given at the
+    nuisance's ``PROFILE_Z`` prior SDs, interpolated by a cubic spline (not-a-knot: exact for a
+    quadratic, the form a quadratic form takes in a nuisance it is linear in): a nuisance
+    profiled at its prior cost."""
+    from scipy.interpolate import CubicSpline
+    v = CubicSpline(np.asarray(PROFILE_Z, float), np.asarray(values, float))(PROFILE_DENSE)
+    return float(np.min(v + PROFILE_DENSE ** 2))
+
+
 def _loadings(e_g, budget):
     """The shared dynamic nuisances as ``([(secants, first-frequency loading)], profile)``:
     ``e_g`` is None, one dict of energy secants (:func:`energy_frequency_secant`, the

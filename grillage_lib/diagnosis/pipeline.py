@@ -661,6 +661,26 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
             z_wo = BG.damping_datum(BG.first_mode_damping(st_wo.bridge), z_base, mrec, mbase)
             ev = BG.evidence_beyond_budget(prob, cal, pa_p, p_wo, bud, f1, (f_with, f_wo), esd_a,
                                            (z_with, z_wo), (cost_with, cost_wo))
+            sd_t = stiff_nuis[0][0]
+            if c.id == "diaphragm_stiffness" and sd_t > 0:
+                # the mechanism's parameter is the transverse stiffness, an idealisation of its
+                # own (budget.transverse_nuisance): its evidence is what it buys beyond the
+                # model without it with that stiffness free at its prior cost, profiled on the
+                # models at PROFILE_Z of its SD (budget.profile_minimum)
+                evs = []
+                for z in BG.PROFILE_Z:
+                    if z == 0.0:
+                        evs.append(ev)
+                        continue
+                    st_z = BG.transverse_scaled_state(st_wo, z * sd_t)
+                    p_z, f_z, cost_z = profiled(st_z, nuis_a)
+                    z_z = BG.damping_datum(BG.first_mode_damping(st_z.bridge), z_base, mrec,
+                                           mbase)
+                    evs.append(BG.evidence_beyond_budget(
+                        prob, cal, pa_p, p_z, bud, f1, (f_with, f_z), esd_a, (z_with, z_z),
+                        (cost_with, cost_z)))
+                log(f"  evidence of {c.label} before its own idealisation is profiled: {ev:.1f}")
+                ev = BG.profile_minimum(evs)
             # material also when the model without it is falsified on the first frequency (outside
             # the frequency budget) and the model with it is not: the profiled nuisance prices a
             # gap by its prior alone, the frequency test by where it lies
