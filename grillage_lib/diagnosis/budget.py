@@ -129,15 +129,18 @@ class Budget:
     mirror: list = None             # groups of sensors the bridge's symmetry maps onto each
                                     # other (mirror_groups); their scales share all but
                                     # MIRROR_ASYMMETRY
+    idealisation_scale: float = 1.0   # the factor on every idealisation allowance (measure)
 
     def mirror_rho(self) -> np.ndarray:
         """Per sensor, the share of its scale's variance common to its mirror group (0 for a
-        sensor with no mirror): ``1 - (MIRROR_ASYMMETRY / b_j)^2``."""
+        sensor with no mirror): ``1 - (MIRROR_ASYMMETRY / b_j)^2`` (the asymmetry an
+        idealisation allowance too, scaled with the others)."""
         rho = np.zeros(len(self.sensors))
+        asym = MIRROR_ASYMMETRY * self.idealisation_scale
         for g in self.mirror or []:
             if len(g) > 1:
                 b = self.relative[g]
-                rho[g] = np.clip(1.0 - (MIRROR_ASYMMETRY / np.maximum(b, 1e-12)) ** 2, 0.0, 1.0)
+                rho[g] = np.clip(1.0 - (asym / np.maximum(b, 1e-12)) ** 2, 0.0, 1.0)
         return rho
 
     @property
@@ -208,7 +211,8 @@ def measure(prob, base, runs, fw, scale=1.0):
                   wall_s=time.perf_counter() - t0,
                   dynamic_idealisation=IDEALISATION["accel"] * scale, band_hz=band,
                   band_noise=band_noise_fraction(runs, band),
-                  section=sections(sensors, b.span_m), mirror=mirror_groups(b, sensors))
+                  section=sections(sensors, b.span_m), mirror=mirror_groups(b, sensors),
+                  idealisation_scale=float(scale))
 
 
 def dynamic_band(fw, bridge, bkey):

@@ -208,7 +208,8 @@ def diagnose(bridge, recordings, *, heldout=None, figures=None, report=None, ver
     ids kept out of every fit (default: about a third, every path and direction kept in the
     calibration set). ``figures``: a folder for the figures;
     ``report``: a JSON file to write. ``idealisation_scale``: multiplies the model-form
-    budget's idealisation allowance (budget.IDEALISATION; 1 for a grillage of a real bridge;
+    budget's idealisation allowances (budget.IDEALISATION, the mirrors' asymmetry
+    budget.MIRROR_ASYMMETRY and the span's SPAN_IDEALISATION_M; 1 for a grillage of a real bridge;
     below 1 only where the records are known to come from a structure idealised as the model
     is, e.g. a finer model of the same grillage, where 0 leaves the measured discretisation
     part alone). Returns a :class:`~.report.DiagnosisResult`.
@@ -463,7 +464,8 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
                 xv = float(np.atleast_1d(fr.x[-1])[0])
                 if s.cand.id == "speed_error":
                     prec = min((r.speed_prec for r in cal if not r.speed_blank), default=0.0)
-                    return abs(math.log(xv)) <= math.hypot(prec, SPAN_IDEALISATION_M / b.span_m)
+                    span_ideal = SPAN_IDEALISATION_M * bud.idealisation_scale / b.span_m
+                    return abs(math.log(xv)) <= math.hypot(prec, span_ideal)
                 prec = min((r.lane_prec for r in cal if not r.lane_blank), default=0.0)
                 return abs(xv * MM.IN) <= prec
 
