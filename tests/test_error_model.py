@@ -22,6 +22,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from scipy.linalg import block_diag
 
 from grillage_lib.diagnosis import budget as BG
 from grillage_lib.diagnosis.locate import lowpass
@@ -103,6 +104,19 @@ def _synthetic(n_runs=2, n=240, fs=50.0):
     return prob, runs, preds, resid, bud
 
 
+def _dense_run_covariance(prob, bud, r, P, j):
+    """Sensor ``j``'s quasi-static covariance in run ``r`` written out densely: the noise and
+    the per-crossing discrepancy around the cross-section's largest response with the
+    exponential kernel, ``l = t_cross / 2``."""
+    f_qs = bud.band_hz[0]
+    S = np.abs(lowpass(P, f_qs, r.fs))[:, bud.section[j]].max(axis=1)
+    tt = np.arange(len(S)) / r.fs
+    K = np.exp(-np.abs(tt[:, None] - tt[None, :]) / (0.5 * r.t_cross))
+    b = bud.relative[j]
+    return (prob.noise.sigma[j] ** 2 * prob.noise.tau[j] * np.eye(len(S))
+            + (b * S)[:, None] * K * (b * S)[None, :])
+
+
 def test_quasi_static_quadratic_form_matches_the_dense_covariance():
     prob, runs, preds, resid, bud = _synthetic()
     parts = {}
@@ -112,25 +126,10 @@ def test_quasi_static_quadratic_form_matches_the_dense_covariance():
     for j, s in enumerate(prob.ctx.sensors):
         rs, Ps, blocks = [], [], []
         for r in runs:
-            P = preds[r.id]
-            Pl = lowpass(P[:, j], f_qs, r.fs)
-            Rl = lowpass(resid[r.id][:, j], f_qs, r.fs)
-            S = np.abs(lowpass(P, f_qs, r.fs))[:, bud.section[j]].max(axis=1)
-            dt = 1.0 / r.fs
-            ell = 0.5 * r.t_cross
-            tt = np.arange(len(Pl)) * dt
-            K = np.exp(-np.abs(tt[:, None] - tt[None, :]) / ell)
-            b = bud.relative[j]
-            blocks.append(prob.noise.sigma[j] ** 2 * prob.noise.tau[j] * np.eye(len(Pl))
-                          + (b * S)[:, None] * K * (b * S)[None, :])
-            rs.append(Rl)
-            Ps.append(Pl)
-        n = sum(len(x) for x in rs)
-        C = np.zeros((n, n))
-        o = 0
-        for B in blocks:
-            C[o:o + len(B), o:o + len(B)] = B
-            o += len(B)
+            rs.append(lowpass(resid[r.id][:, j], f_qs, r.fs))
+            Ps.append(lowpass(preds[r.id][:, j], f_qs, r.fs))
+            blocks.append(_dense_run_covariance(prob, bud, r, preds[r.id], j))
+        C = block_diag(*blocks)
         p = np.concatenate(Ps)
         C += bud.relative[j] ** 2 * np.outer(p, p)
         rr = np.concatenate(rs)
@@ -276,22 +275,12 @@ def test_mirrored_sensors_share_their_scale_as_a_dense_covariance_says():
     rs, cols, blocks = [], {0: [], 2: []}, []
     for j in (0, 2):
         for r in runs:
-            P = preds[r.id]
-            Pl = lowpass(P[:, j], f_qs, r.fs)
-            S = np.abs(lowpass(P, f_qs, r.fs))[:, bud.section[j]].max(axis=1)
-            tt = np.arange(len(Pl)) / r.fs
-            K = np.exp(-np.abs(tt[:, None] - tt[None, :]) / (0.5 * r.t_cross))
-            blocks.append(prob.noise.sigma[j] ** 2 * prob.noise.tau[j] * np.eye(len(Pl))
-                          + (b[j] * S)[:, None] * K * (b[j] * S)[None, :])
+            Pl = lowpass(preds[r.id][:, j], f_qs, r.fs)
+            blocks.append(_dense_run_covariance(prob, bud, r, preds[r.id], j))
             rs.append(lowpass(resid[r.id][:, j], f_qs, r.fs))
             for k in (0, 2):
                 cols[k].append(Pl if k == j else np.zeros_like(Pl))
-    n = sum(len(x) for x in rs)
-    C = np.zeros((n, n))
-    o = 0
-    for B in blocks:
-        C[o:o + len(B), o:o + len(B)] = B
-        o += len(B)
+    C = block_diag(*blocks)
     p0, p2 = (np.concatenate(cols[k]) for k in (0, 2))
     c02 = math.sqrt(rho[0] * rho[2])
     C += (b[0] ** 2 * np.outer(p0, p0) + b[2] ** 2 * np.outer(p2, p2)
