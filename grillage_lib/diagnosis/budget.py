@@ -39,7 +39,15 @@ It reads each record in two parts, split at the quasi-static corner ``f_qs = f1 
   on its models rather than linearised (:class:`EnergyProfile`): near a crossing of the
   first bending and torsional modes a sensor's energy is far from linear in it;
 * **the first frequency** identified from the free vibration (:mod:`.modal_id`), a datum with
-  its identification SD, sharing those nuisances (:func:`frequency_datum`).
+  its identification SD, sharing those nuisances (:func:`frequency_datum`);
+* **an accelerometer's trend**: its residual low-passed at ``f_qs`` and projected on the
+  centred time of the fit window, one datum per run (a bridge at rest before and after has
+  no acceleration trend: a trend is the gauge's zero drifting; :func:`_split`).
+
+Sensors that a symmetry of the engineer's bridge maps onto each other (:func:`mirror_groups`)
+share their scale common to every run but for ``MIRROR_ASYMMETRY`` (a grillage idealises
+mirrored girders alike), and each such group has a contrast test of its own in the budget
+test (:func:`mirror_contrasts`).
 
 The frequency nuisance is **profiled** where the record's first frequency is identified
 (:func:`profiled_frequency`): each model is judged, and a mechanism's evidence measured, with
