@@ -302,11 +302,26 @@ def _split(prob, r, P, R, j, kind, band):
     n = int(on_span.sum())
     if not n:
         return m, Pl, Rl, 0, float("nan"), float("nan"), float("nan")
+    return (m, Pl, Rl, n, _band_energy(r, Y, on_span, band),
+            _band_energy(r, Y - np.where(m, R, 0.0), on_span, band),
+            _band_energy(r, P, on_span, band))
 
-    def energy(x):
-        return float(np.mean((lowpass(x, f_hi, r.fs) - lowpass(x, f_qs, r.fs))[on_span] ** 2))
 
-    return (m, Pl, Rl, n, energy(Y), energy(Y - np.where(m, R, 0.0)), energy(P))
+def _band_energy(r, x, on_span, band):
+    """The dynamic band's mean energy of ``x`` on the span (the samples ``on_span``): the
+    part between the zero-phase low-passes at ``band[0]`` and ``band[1]``."""
+    f_qs, f_hi = band
+    return float(np.mean((lowpass(x, f_hi, r.fs) - lowpass(x, f_qs, r.fs))[on_span] ** 2))
+
+
+def model_energy(r, P, R, band):
+    """The dynamic band's mean energy on the span of a prediction ``P`` (sensor units on the
+    fit window), the span's samples those where the residual ``R`` is recorded: the model's
+    energy of :func:`_split` alone (NaN without a sample), without the record's and the
+    waveforms it does not need."""
+    m = np.isfinite(R)
+    on_span = m & (r.t[r.fit0:] <= r.arrival + r.t_cross)
+    return _band_energy(r, P, on_span, band) if on_span.any() else float("nan")
 
 
 def sections(sensors, span_m, dx=None):
@@ -338,10 +353,6 @@ def section_scale(P, budget, fs):
     return out
 
 
-def _close(a, b, rel=1e-3):
-    return abs(a - b) <= rel * max(abs(a), abs(b), 1e-300)
-
-
 def bridge_symmetries(bridge, tol_m=0.05):
     """The maps of the span plane ``(x along the span, y)`` onto itself that the engineer's
     bridge is symmetric under: the reflection across its middle girder line ``y -> 2 y_c - y``
@@ -354,7 +365,7 @@ def bridge_symmetries(bridge, tol_m=0.05):
     y = np.array([gi.y_m for gi in g])
     yc = 0.5 * (y[0] + y[-1])
     across = all(abs((y[i] - yc) + (y[n - 1 - i] - yc)) <= tol_m
-                 and all(_close(getattr(g[i], f), getattr(g[n - 1 - i], f))
+                 and all(math.isclose(getattr(g[i], f), getattr(g[n - 1 - i], f), rel_tol=1e-3)
                          for f in ("E_pa", "I_m4", "G_pa", "J_m4", "mass_kg_m")) for i in range(n))
     if bridge.deck_left_y_m is not None and bridge.deck_right_y_m is not None:
         across = across and abs((bridge.deck_left_y_m - yc) + (bridge.deck_right_y_m - yc)) <= tol_m
@@ -363,13 +374,15 @@ def bridge_symmetries(bridge, tol_m=0.05):
     def along_ok(flip_y):
         ds = [(d.x_m, d.EI_nm2, d.GJ_nm2) for d in bridge.diaphragms]
         for x, ei, gj in ds:
-            if not any(abs(L - x - x2) <= tol_m and _close(ei, e2) and _close(gj, g2)
+            if not any(abs(L - x - x2) <= tol_m and math.isclose(ei, e2, rel_tol=1e-3)
+                   and math.isclose(gj, g2, rel_tol=1e-3)
                        for x2, e2, g2 in ds):
                 return False
         for m in bridge.modifiers:
             k2 = n - 1 - m.girder if flip_y else m.girder
             if not any(m2.girder == k2 and abs(L - m.x_end_m - m2.x_start_m) <= tol_m
-                       and abs(L - m.x_start_m - m2.x_end_m) <= tol_m and _close(m.factor, m2.factor)
+                       and abs(L - m.x_start_m - m2.x_end_m) <= tol_m
+                       and math.isclose(m.factor, m2.factor, rel_tol=1e-3)
                        for m2 in bridge.modifiers):
                 return False
         return True
@@ -499,8 +512,7 @@ def energy_profile(prob, runs, preds_z, budget, f1_load):
         for k, pp in enumerate(preds_z):
             for j, s in enumerate(prob.ctx.sensors):
                 P = np.where(np.isfinite(pp[r.id][r.fit0:, j]), pp[r.id][r.fit0:, j], 0.0)
-                E[k, j] = _split(prob, r, P, r.Y[r.fit0:, j] - r.zero[j] - P, j, s.kind,
-                                 budget.band_hz)[6]
+                E[k, j] = model_energy(r, P, r.Y[r.fit0:, j] - r.zero[j] - P, budget.band_hz)
         e[r.id] = np.where(np.isfinite(E), E - E[i0], 0.0)
     return EnergyProfile(e, float(f1_load))
 
@@ -619,7 +631,7 @@ def judge(prob, runs, preds, budget, f1_hz, alpha=ALPHA_FAMILY, e_g=None, prior=
             if dv is not None and prior is not None:
                 Pw = prior[0][r.id][r.fit0:, j]
                 Pw = np.where(np.isfinite(Pw), Pw, 0.0)
-                e_wo = _split(prob, r, Pw, R[:, j], j, s.kind, band)[6]
+                e_wo = model_energy(r, Pw, R[:, j], band)
                 dv = (dv[0], dv[1] + (prior[1] * (e_mod - e_wo)) ** 2)
             if dv is not None:
                 dvg[j].append((dv[0], dv[1], [e[r.id][j] for e, _ in nus] or [0.0], j,
@@ -861,7 +873,7 @@ def energy_secant(prob, runs, hi, lo, budget):
             for pp in (hi, lo):
                 P = np.where(np.isfinite(pp[r.id][r.fit0:, j]), pp[r.id][r.fit0:, j], 0.0)
                 R = r.Y[r.fit0:, j] - r.zero[j] - P
-                ee.append(_split(prob, r, P, R, j, s.kind, band)[6])
+                ee.append(model_energy(r, P, R, band))
             e[j] = 0.5 * (ee[0] - ee[1]) if all(np.isfinite(ee)) else 0.0
         out[r.id] = e
     return out

@@ -785,7 +785,6 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
                 current = dataclasses.replace(base_fit, active=[], x=[], sd=None)
             current.apply(cal)
             r_cur = settle(list(named), current)
-            esd_ref = esd_a
             # the sensors the named model leaves outside the budget: what the slots are for
             outside_idx = [j for j, s_ in enumerate(sensors)
                            if budget_rep.get(s_.id, {}).get("after", {}).get("outside")]
@@ -802,7 +801,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
                 p_o = {r.id: prob.predict(st_o, r)[0] for r in cal}
                 for r in cal:
                     r.arrival, r.dspeed, r.dlane = keep[r.id]
-                return (BG.evidence_beyond_budget(prob, cal, p_w, p_o, bud, f1, e_g=esd_ref,
+                return (BG.evidence_beyond_budget(prob, cal, p_w, p_o, bud, f1, e_g=esd_a,
                                                   only=outside_idx)
                         - scr.penalty(mechs[-1]))
 
