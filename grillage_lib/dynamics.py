@@ -468,7 +468,7 @@ class WheelPath:
 @dataclass(frozen=True)
 class RoadAtWheels:
     """The road surface under every wheel at every step: elevation ``z`` (m), its rate
-    ``v = dz/dx * speed`` (m/s) and its second rate ``a`` (m/s^2; zero: rigid contact runs only
+    ``v = dz/dx * dx/dt`` (m/s, ``dx/dt`` the speed signed by the direction) and its second rate ``a`` (m/s^2; zero: rigid contact runs only
     on a smooth road). Arrays step x wheel."""
 
     z: np.ndarray
@@ -692,6 +692,13 @@ def wheel_positions(bridge, vehicle: Vehicle, speed_m_s: float, y_lane_m: float,
     return x_front, X, np.broadcast_to(wy, X.shape)
 
 
+def travel_velocity(path: WheelPath, speed_m_s: float) -> float:
+    """The wheels' dx/dt (m/s): ``+speed`` on a +x run, ``-speed`` on a -x run (the front
+    axle's own travel tells which). The road's rate under a wheel and the convective part of
+    the contact point's deck velocity (``dx/dt`` times the deck's slope) both carry it."""
+    return speed_m_s if path.x_front[-1] >= path.x_front[0] else -speed_m_s
+
+
 def road_at_wheels(road, vehicle: Vehicle, path: WheelPath, speed_m_s: float,
                    seed: int) -> RoadAtWheels:
     """The road profile under every wheel at every step (thesis section 3.2).
@@ -699,7 +706,7 @@ def road_at_wheels(road, vehicle: Vehicle, path: WheelPath, speed_m_s: float,
     A class letter or a profile file becomes a two-track surface over the run's x range
     (:func:`grillage_lib.road.road_for_run`: ISO 8608, the tracks at the vehicle's gauge, 1.8 m
     for a single track); the left and right wheels follow their tracks. The rate is
-    ``dz/dx * speed``.
+    ``dz/dx * dx/dt``, ``dx/dt = +speed`` on a +x run and ``-speed`` on a -x run.
 
     Parameters
     ----------
@@ -730,7 +737,7 @@ def road_at_wheels(road, vehicle: Vehicle, path: WheelPath, speed_m_s: float,
         side = np.sign(vehicle.wheel_y_m)
         rz, rs = road.at(X.ravel(), np.broadcast_to(side, X.shape).ravel())
         road_z = rz.reshape(X.shape)
-        road_v = (rs * speed_m_s).reshape(X.shape)
+        road_v = (rs * travel_velocity(path, speed_m_s)).reshape(X.shape)
     else:
         road_z = np.zeros(X.shape)
         road_v = np.zeros(X.shape)
@@ -852,7 +859,8 @@ def modal_run(basis: ModalBasis, crossing: Crossing, Fr_first: int,
                           path.dofs, path.coef, path.dcoef, road.z, road.v, road.a,
                           veh.static_n, veh.tire_k, veh.tire_c, veh.rigid, veh.nolift,
                           veh.rigid_mass, veh.M, veh.C, veh.Kv_hat_inv, veh.tire_B, veh.leaf_B,
-                          veh.leaf_k, veh.leaf_fc, veh.leaf_beta, veh.x0, c.speed_m_s, c.tol,
+                          veh.leaf_k, veh.leaf_fc, veh.leaf_beta, veh.x0,
+                          travel_velocity(path, c.speed_m_s), c.tol,
                           c.max_iter, q_hist, x_hist, F, contact, iters, Fr_first, Fr)
     return CoupledRun(F, contact, iters, x_hist, _time.perf_counter() - t0, modal_state=q_hist)
 
@@ -934,8 +942,9 @@ def full_run(ops: FullOperators, outputs: Output, crossing: Crossing) -> Coupled
                          path.dcoef, road.z, road.v, road.a, veh.static_n, veh.tire_k,
                          veh.tire_c, veh.rigid, veh.nolift, veh.rigid_mass, veh.M, veh.C,
                          veh.Kv_hat_inv, veh.tire_B, veh.leaf_B, veh.leaf_k, veh.leaf_fc,
-                         veh.leaf_beta, veh.x0, c.speed_m_s, c.tol, c.max_iter, O.indptr,
-                         O.indices, O.data, U, V, A, x_hist, F, contact, iters)
+                         veh.leaf_beta, veh.x0, travel_velocity(path, c.speed_m_s), c.tol,
+                         c.max_iter, O.indptr, O.indices, O.data, U, V, A, x_hist, F, contact,
+                         iters)
     return CoupledRun(F, contact, iters, x_hist, _time.perf_counter() - t0, response=(U, V, A))
 
 

@@ -265,7 +265,8 @@ def coupled_modal(omega, zeta, dt, beta, gamma, phi, b_dof, b_cf, b_dcf, road, r
     Bridge (modal, mass-normalised): ``q'' + 2 zeta w q' + w^2 q = -sum_i psi_i G_i`` with psi_i
     the mode shapes ``phi`` (n_free + 1, n_modes; last row zero for fixed DOFs) interpolated at
     wheel i's contact point by the operator ``b_dof/b_cf`` (step, wheel, 12 entries) and psix_i
-    their x-derivative (``b_dcf``, the convective part of the contact point's velocity).
+    their x-derivative (``b_dcf``, the convective part of the contact point's velocity, times
+    ``speed``, the wheels' signed dx/dt: negative on a -x run).
     Vehicle: ``Mv x'' + Cv x' + Kv x = sum_i Bt_i^T (F_i - S_i) - sum_j Lf_j^T F_leaf_j``.
     Contact force (compressive positive) ``F_i = S_i + k_i (r_i - Bt_i x) + c_i (r_i' - Bt_i x')``,
     ``r_i = road + psi_i q``. The bridge receives ``G_i = F_i + m_rig_i r_i''``: an unsprung mass

@@ -176,6 +176,30 @@ def test_run_toward_minus_x_mirrors_plus_x():
     assert np.max(np.abs(a.disp["mid_g1"] - b.disp["mid_g1"])) < 1e-9 * np.abs(a.disp["mid_g1"]).max()
 
 
+@pytest.mark.parametrize("method", ["modal", "full"])
+def test_run_toward_minus_x_over_the_mirrored_road_mirrors_plus_x_with_tire_damping(method):
+    """A -x run over the mirrored road is the +x run mirrored (the beam line is symmetric about
+    midspan), tire damping included: the road's rate under a wheel and the convective part of
+    the deck's velocity there are slopes times the signed travel dx/dt, -speed on a -x run.
+    With the speed unsigned the tire damper pushed the wrong way on every slope, and the
+    midspan deflections differed by 9e-4 of their peak (measured); this asserts 1e-9."""
+    model = beam_model(ratio="2 %")
+    mv = 3000.0
+    kv = mv * (2 * np.pi * 3) ** 2
+    veh = sprung(mv, kv, cv=0.3 * 2 * np.sqrt(kv * mv))
+    x = np.linspace(-20.0, L + 20.0, 9001)
+    s = np.clip((x - 4.0) / 0.5, 0.0, 1.0)
+    z = 0.01 * (3 * s ** 2 - 2 * s ** 3)                      # a 10 mm smooth step at x = 4 m
+    a = run(model, veh, 20.0, dt_s=5e-4, free_vibration_s=0.2, road=RoadTracks(x, z, z),
+            approach_m=5.0, cutoff_hz=200.0, method=method)
+    zm = np.interp(L - x, x, z)                                # the same step at x = L - 4 m
+    b = run(model, veh, 20.0, dt_s=5e-4, free_vibration_s=0.2, road=RoadTracks(x, zm, zm),
+            approach_m=5.0, cutoff_hz=200.0, direction=-1, method=method)
+    peak = np.abs(a.disp["mid_g1"]).max()
+    assert np.max(np.abs(a.disp["mid_g1"] - b.disp["mid_g1"])) < 1e-9 * peak
+    assert np.max(np.abs(a.wheel_force_n - b.wheel_force_n)) < 1e-9 * np.abs(a.wheel_force_n).max()
+
+
 def test_tractor_semitrailer_run_converges_every_step():
     from conftest import ROOT
     from grillage_lib.files.bridge_file import load_bridge
