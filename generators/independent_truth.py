@@ -1114,7 +1114,11 @@ def apply_effect(tr: Truth, eff: Effect, a: float, rng_seed: int) -> dict:
     if eff.id == "joint_bump":
         h = sgn * a * IN
         tr.road = joint_profile(h, float(rng.uniform(2.0, 6.0)) * IN)
-        return {"bump_height_in": sgn * a, "joint_x_ft": {"value": 0.0, "abs_tol": 0.1 * dr.span / FT}}
+        # simulate_run puts the step at each run's entry: the deck stands h above both
+        # approaches when the runs go both ways (the exit's step loads the deck no more)
+        both = {r.direction for r in tr.runs} == {1, -1}
+        return {"bump_height_in": sgn * a, **({"joint": "both"} if both else
+                {"joint": "x0", "joint_x_ft": {"value": 0.0, "abs_tol": 0.1 * dr.span / FT}})}
     if eff.id == "vehicle_interaction":
         tr.axles = sprung_version(tr.axles, a, float(rng.uniform(0.08, 0.12)),
                                   float(rng.uniform(0.8, 1.1)) * IN, float(rng.uniform(0.05, 0.1)))

@@ -14,6 +14,7 @@ import math
 import re
 import shutil
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -226,6 +227,42 @@ def test_mechanisms_reduce_to_the_engineers_model_at_their_null_values():
     st = MM.realise(ctx, [(c, np.array([0.2]))])
     k = st.bridge.bearing_rot_stiffness_nm_rad / MM.KIP_IN
     assert math.isclose(k, c.params[0].report(0.2), rel_tol=1e-12)
+
+
+def test_joint_bump_is_tried_where_a_run_enters_and_its_road_steps_there():
+    """A step loads the bridge only where an axle enters over it: x = 0 needs a +x run, x = L a
+    -x run, and the deck standing above both approaches is a choice of its own only when the
+    runs go both ways. Its road is h on the deck (past the joint's gap) and 0 on both
+    approaches; x0 alone keeps h beyond the far end, xL alone is 0 on the deck."""
+    path = ROOT / "data" / "bridges" / "i287_span_092ft.toml"
+    b = load_bridge(path)
+
+    def joints(directions):
+        runs = [SimpleNamespace(direction=d, heldout=False, lane_blank=False, speed_blank=False)
+                for d in directions]
+        ctx = MM.Context(b, None, [], {}, runs)
+        return {c.choice["joint"]: c for c in MM.candidates(ctx) if c.id == "joint_bump"}
+
+    assert set(joints([1, 1])) == {"x0"}
+    assert set(joints([-1])) == {"xL"}
+    both = joints([1, -1, 1])
+    assert set(both) == {"x0", "xL", "both"}
+    assert all(c.n_alternatives == 3 for c in both.values())
+    h, L = 0.01, b.span_m
+    x = np.array([-5.0, 0.5 * L, L + 5.0])
+    z = {j: MM.joint_road(b, h, j).at(x, 1)[0] for j in MM.JOINTS}
+    assert np.allclose(z["both"], [0.0, h, 0.0], atol=1e-15)
+    assert np.allclose(z["x0"], [0.0, h, h], atol=1e-15)
+    assert np.allclose(z["xL"], [0.0, 0.0, h], atol=1e-15)
+    # the cubic across the gap: half the step at each joint's centre line, the sign of the far
+    # step (down in +x: the deck above the approach) as joint_steps states
+    zc = MM.joint_road(b, h, "both").at(np.array([0.0, L]), 1)[0]
+    assert np.allclose(zc, [0.5 * h, 0.5 * h], rtol=1e-9)
+    # reported where, in the report's names
+    params, _ = MM.report_parameters(both["both"], np.array([0.3]))
+    assert params["joint"] == "both" and "joint_x_ft" not in params
+    params, _ = MM.report_parameters(both["xL"], np.array([0.3]))
+    assert math.isclose(params["joint_x_ft"], L / MM.FT, rel_tol=1e-12)
 
 
 # ------------------------------------------------------------------ verdicts

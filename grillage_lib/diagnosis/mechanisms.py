@@ -166,9 +166,8 @@ MECHANISMS = {m.id: m for m in [
     Mechanism("joint_bump", "a step or bump at the approach or expansion joint", "road",
               "a burst of dynamic response when the axles cross the joint, at the vehicle's "
               "hop and body frequencies and the bridge's; quasi-static response unchanged",
-              "There is a step of about {bump_height_in:+.2f} in at the joint at "
-              "x = {joint_x_ft:.0f} ft: grind or repair the joint; include it when predicting "
-              "dynamic amplification."),
+              "There is a step of about {bump_height_in:+.2f} in {joint_where}: grind or "
+              "repair the joint; include it when predicting dynamic amplification."),
     Mechanism("vehicle_interaction", "vehicle dynamics (sprung masses) where a moving force "
               "was assumed", "vehicle",
               "response oscillating at the vehicle's body frequency while it is on the span, "
@@ -262,7 +261,7 @@ class State:
     vkey: tuple = ()
     road: object = None
     rkey: tuple = ()
-    bump_effect: tuple = ()        # (h_m, x_joint_m) for a moving-force vehicle
+    bump_effect: tuple = ()        # (h_m, joint, ramp_m) for a moving-force vehicle
     speed_factor: float = 1.0
     lane_shift: float = 0.0
     gains: np.ndarray = None
@@ -294,13 +293,36 @@ def body_frequency(vehicle) -> float:
     return float(np.mean(fr)) if fr else float("nan")
 
 
-def joint_road(bridge, h_m, x_joint_m, ramp_m=PRIOR_RAMP_M):
-    """Both wheel tracks with a smooth step of ``h_m`` over ``ramp_m`` at ``x_joint_m``."""
-    x = np.concatenate([np.linspace(-300.0, x_joint_m - 0.5, 300),
-                        np.linspace(x_joint_m - 0.5, x_joint_m + 0.5, 1001)[1:-1],
-                        np.linspace(x_joint_m + 0.5, bridge.span_m + 600.0, 900)])
-    s = np.clip((x - x_joint_m + 0.5 * ramp_m) / ramp_m, 0.0, 1.0)
-    z = h_m * (3 * s ** 2 - 2 * s ** 3)
+JOINTS = ("x0", "xL", "both")   # the step at the near joint, the far one, or the deck's ends
+
+
+def joint_steps(bridge, joint):
+    """The road's steps ((x_m, sign), ...) for a joint choice, a rise of the road by ``sign * h``
+    in +x at each: ``x0`` the deck h above the approach at x = 0, ``xL`` the approach at x = L h
+    above the deck (a -x run entering there steps down by h), ``both`` the deck h above both
+    approaches (an approach slab settled at each abutment: every run steps up by h as it enters,
+    whichever its direction)."""
+    L = bridge.span_m
+    return {"x0": ((0.0, 1.0),), "xL": ((L, 1.0),), "both": ((0.0, 1.0), (L, -1.0))}[joint]
+
+
+def joint_road(bridge, h_m, joint="x0", ramp_m=PRIOR_RAMP_M):
+    """Both wheel tracks with a smooth step of ``h_m`` over ``ramp_m`` at each of the joint
+    choice's steps (:func:`joint_steps`), the cubic ``3 s^2 - 2 s^3`` across the gap."""
+    steps = joint_steps(bridge, joint)
+    xs = [x for x, _ in steps]
+    edges = [-300.0] + [v for x in xs for v in (x - 0.5, x + 0.5)] + [bridge.span_m + 600.0]
+    parts = []
+    for i in range(len(edges) - 1):
+        fine = i % 2 == 1                          # the metre about a joint
+        n = 1001 if fine else 300
+        seg = np.linspace(edges[i], edges[i + 1], n)
+        parts.append(seg if i == 0 else seg[1:])
+    x = np.concatenate(parts)
+    z = np.zeros_like(x)
+    for xj, sign in steps:
+        s = np.clip((x - xj + 0.5 * ramp_m) / ramp_m, 0.0, 1.0)
+        z += sign * h_m * (3 * s ** 2 - 2 * s ** 3)
     return RoadTracks(x, z.copy(), z.copy())
 
 
@@ -356,7 +378,7 @@ def realise(ctx: Context, active) -> State:
             st.speed_factor *= float(x[0])
         elif mid == "joint_bump":
             h = float(x[0]) * IN
-            xj = cand.choice["x_joint_m"]
+            xj = cand.choice["joint"]
             ramp = cand.data.get("override", {}).get("ramp_m", PRIOR_RAMP_M)
             if cand.data.get("sprung_file"):
                 st.road = joint_road(ctx.bridge, h, xj, ramp)
@@ -435,10 +457,16 @@ def candidates(ctx: Context) -> list[Candidate]:
         out.append(Candidate(M["speed_error"], "speed_error", {}, [
             Param("speed_factor", 1.0, 0.7, 1.4, 0.002)], layer="kinematics"))
     sprung_file = any(v.is_dynamic for v in ctx.vehicles.values())
-    for xj, nm in ((0.0, "x0"), (b.span_m, "xL")):
-        out.append(Candidate(M["joint_bump"], f"joint_bump[{nm}]", {"x_joint_m": xj}, [
-            Param("bump_height_in", 0.0, -2.0, 2.0, 0.2, None, "in")], n_alternatives=2,
-            layer="road", data={"sprung_file": sprung_file}))
+    # a step excites the bridge only where a run enters over it (an axle leaving the deck
+    # loads it no more): x = 0 needs a +x run, x = L a -x run, and the deck standing above both
+    # approaches differs from either alone only when the runs go both ways
+    dirs = {r.direction for r in ctx.runs if not r.heldout}
+    joints = [j for j, need in (("x0", {1}), ("xL", {-1}), ("both", {1, -1})) if need <= dirs]
+    for nm in joints:
+        out.append(Candidate(M["joint_bump"], f"joint_bump[{nm}]",
+            {"joint": nm, "x_joint_m": {"x0": 0.0, "xL": b.span_m}.get(nm)}, [
+            Param("bump_height_in", 0.0, -2.0, 2.0, 0.2, None, "in")],
+            n_alternatives=len(joints), layer="road", data={"sprung_file": sprung_file}))
     if not sprung_file:
         out.append(Candidate(M["vehicle_interaction"], "vehicle_interaction", {}, [
             Param("body_frequency_hz", float("nan"), 1.0, 3.2, 0.1, None, "Hz"),
@@ -489,7 +517,10 @@ def report_parameters(cand: Candidate, x, sd=None, extra=None):
                   "x_start_ft": cand.choice["x0_m"] / FT, "x_end_ft": cand.choice["x1_m"] / FT,
                   **params}
     if cand.id == "joint_bump":
-        params["joint_x_ft"] = cand.choice["x_joint_m"] / FT
+        j = cand.choice["joint"]
+        params["joint"] = j
+        if j != "both":
+            params["joint_x_ft"] = cand.choice["x_joint_m"] / FT
     if extra:
         params.update(extra.get("params", {}))
         unc.update(extra.get("unc", {}))

@@ -16,7 +16,7 @@ from .forward import Forward, sensor_specs
 from .locate import (Noise, load_runs, pooled_noise, provisional_zero,
                      qs_noise_fraction, residual_cells, robust_sigma, zero_and_noise)
 from .select import (A_MIN, EPS_PRIOR, MAX_MECHANISMS, PRIOR_BASED, SCREEN_TOP, Fitter,
-                     Problem, Screener, consistency)
+                     Problem, Screener, consistency, leaves_modes_alone)
 
 #: candidates fitted per round when the slots of absorbed mechanisms are refilled (ranked by
 #: their evidence beyond the budget, which costs two simulations per run each)
@@ -557,6 +557,54 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
             return None
         return dict(mb, f_hz=mb["f_hz"] * fw.first_frequency(state.bridge, state.bkey) / f_base)
 
+    def bump_by_error_model(active, final):
+        """A joint bump's height read from the error model's quadratic form (the dynamic
+        band's energies), not from the time-domain fit: the bump's effect is linear in its
+        height, and where the record's modes sit a few per cent from the model's (a grillage's
+        higher modes do) a least-squares amplitude shrinks by the waveforms' correlation
+        (Brynjarsdottir and O'Hagan 2014: a fit without the discrepancy is biased). The
+        height minimising budget._quad_form over the calibration runs, with every other
+        mechanism and nuisance as fitted; its SD from the form's curvature (a change of 1)
+        and the fit's prior part (the joint's shape)."""
+        from scipy.optimize import minimize_scalar
+        n_ = next(i for i, (c, _) in enumerate(active) if c.id == "joint_bump")
+        cand, x1 = active[n_]
+        h1 = float(x1[0])
+        if abs(h1) < 1e-6:
+            return active
+        store = {r.id: (r.arrival, r.dspeed, r.dlane, r.speed, r.lane) for r in runs}
+        p1, fd, _ = profiled(MM.realise(ctx, active), store)
+        p0 = profiled(MM.realise(ctx, [a if i != n_ else (cand, np.zeros(1))
+                                       for i, a in enumerate(active)]), store)[0]
+        e_g = secants(MM.realise(ctx, active), store)
+
+        def q(sc):
+            pp = {r.id: p0[r.id] + sc * (p1[r.id] - p0[r.id]) for r in cal}
+            res = {r.id: r.Y - r.zero[None, :] - pp[r.id] for r in cal}
+            return BG._quad_form(prob, cal, pp, res, bud, f1, e_g=e_g, freq=fd)
+
+        sol = minimize_scalar(q, bounds=(0.0, 3.0), method="bounded",
+                              options={"xatol": 1e-3, "maxiter": 30})
+        sc = float(sol.x)
+        if not 0.05 < sc < 2.95:
+            return active
+        d = 0.05 * sc
+        curv = (q(sc + d) - 2.0 * sol.fun + q(sc - d)) / d ** 2      # of Q in sc
+        h = sc * h1
+        sd_q = abs(h1) * math.sqrt(2.0 / curv) if curv > 0 else float("inf")
+        k0 = sum(len(c.params) for c, _ in active[:n_])      # the height's place in the fit
+        pri = (final.sd_parts or {}).get("priors")
+        sd_pri = float(pri[k0]) if pri is not None and len(pri) > k0 else 0.0
+        sd_h = math.hypot(sd_q, sd_pri * sc)
+        x_new = np.array([h])
+        final.x[n_] = x_new
+        if final.sd:
+            final.sd[n_] = np.array([sd_h])
+            final.sd_parts = None
+        log(f"  joint bump's height by the error model: {h:.4f} in (least squares "
+            f"{h1:.4f} in; SD {sd_h:.4f} in)")
+        return [a if i != n_ else (cand, x_new) for i, a in enumerate(active)]
+
     # ---------------------------------------------------------------- model: final fit
     t0 = time.perf_counter()
     if any(c.id == "girder_damage" for c, _ in active):
@@ -569,10 +617,22 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     refit_next = True         # whether a pass may still be followed by the named model's refit
     for pass_ in range(4):       # at most: first, named refit, refill, named refit
         if active:
+            # mechanisms that leave the modes alone are fitted at the record's first frequency
+            # (the frequency nuisance at its profiled value, as the budget judges them)
+            u_fit = 0.0
+            if leaves_modes_alone(active):
+                st0 = MM.realise(ctx, active)
+                m_rec = modal_ref["record"] or (modal0.get("record") or [None])[0]
+                m_bef = modal_ref["before"] or (modal0.get("before") or [None])[0]
+                fd = BG.frequency_datum(fw.first_frequency(st0.bridge, st0.bkey), f_base,
+                                        m_rec, m_bef)
+                u_fit = BG.profiled_frequency(fd, bud.frequency)[0]
             final = fitter.fit(active, max_nfev=8, with_sd=True, kinematic=True,
-                               frequency_sd=bud.frequency, budget=bud)
+                               frequency_sd=bud.frequency, budget=bud, mass_scale=u_fit)
             final.apply(cal)
             active = [(c, x) for (c, _), x in zip(final.active, final.x)]
+            if any(c.id == "joint_bump" for c, _ in active):
+                active = bump_by_error_model(active, final)
         else:
             final = current
         st_final = MM.realise(ctx, active)
@@ -867,6 +927,11 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
             fmt = dict(params)
             fmt["units"] = units
             fmt["direction"] = ("less" if params.get("transverse_stiffness_factor", 1) > 1 else "more")
+            if c.id == "joint_bump":
+                fmt["joint_where"] = (
+                    "at both joints (the deck above both approaches; every run steps up as it "
+                    "enters)" if params["joint"] == "both" else
+                    f"at the joint at x = {params['joint_x_ft']:.0f} ft")
             try:
                 expl = c.mech.explanation.format(**fmt)
             except (KeyError, ValueError, IndexError):

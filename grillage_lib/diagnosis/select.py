@@ -487,7 +487,7 @@ class Fitter:
         return cols
 
     def fit(self, active, J_init=None, max_nfev=10, with_sd=True, kinematic=False,
-            frequency_sd=0.0, budget=None):
+            frequency_sd=0.0, budget=None, mass_scale=0.0):
         """Fit the active mechanisms' parameters with the run nuisances (bounded least
         squares on the whitened residual). With ``with_sd`` the parameters' SDs hold the
         noise's part, the model form's (the discrepancy of the model-form ``budget``
@@ -495,9 +495,20 @@ class Fitter:
         with
         ``frequency_sd`` (the model-form budget's relative SD of the frequencies,
         budget.Budget.frequency), what a frequency error of that size moves them by: a mass
-        or stiffness parameter trades against it."""
+        or stiffness parameter trades against it. ``mass_scale`` (``u``): every model of the fit
+        on the bridge with its masses scaled by ``exp(u)`` (budget.mass_scaled_state), the
+        frequency nuisance held at its profiled value (budget.profiled_frequency) for
+        mechanisms that leave the bridge's modes alone (:func:`leaves_modes_alone`)."""
         t0 = time.perf_counter()
         prob = self.prob
+        if mass_scale:
+            from .budget import mass_scaled_state
+
+            def realise(act):
+                return mass_scaled_state(MM.realise(prob.ctx, act), mass_scale)
+        else:
+            def realise(act):
+                return MM.realise(prob.ctx, act)
         m = sum(len(c.params) for c, _ in active)
         if with_sd and m and budget is None:
             raise ValueError("Fitter.fit: the parameters' SDs need the model-form budget "
@@ -542,7 +553,7 @@ class Fitter:
             if key in cache:
                 return cache[key]
             xs, nu = split(theta)
-            st = MM.realise(prob.ctx, [(c, x) for (c, _), x in zip(active, xs)])
+            st = realise([(c, x) for (c, _), x in zip(active, xs)])
             out_r, out_d = [], []
             for r in self.runs:
                 ta, ds, dl = run_args(r, nu)
@@ -589,7 +600,7 @@ class Fitter:
                     cols[sl, j] = dlist[i]            # r = y - g P(t - t_a): dr/dt_a = g dP
                     continue
                 if st is None:
-                    st = MM.realise(prob.ctx, [(c, x) for (c, _), x in zip(active, xs)])
+                    st = realise([(c, x) for (c, _), x in zip(active, xs)])
                 r = self.runs[i]
                 ta, ds, dl = run_args(r, nu)
                 if kind == "speed":
@@ -678,7 +689,7 @@ class Fitter:
                 for name, (val, sd_p) in c.priors().items():
                     act2 = [(cc.with_prior(name, val + sd_p) if j == n_ else cc, xx)
                             for j, ((cc, _), xx) in enumerate(zip(active, xs))]
-                    st2 = MM.realise(prob.ctx, act2)
+                    st2 = realise(act2)
                     rr = []
                     for r in self.runs:
                         ta, ds, dl = run_args(r, nu)
@@ -712,6 +723,15 @@ class Fitter:
                          n_eff=n_eff, x=xs, sd=sds, nuis=nuis, nfev=sol.nfev,
                          wall_s=time.perf_counter() - t0, red_chi2=red, corr=corr,
                          sd_parts=parts, r=r0)
+
+
+def leaves_modes_alone(active) -> bool:
+    """Whether none of the mechanisms moves the bridge's frequencies: road, vehicle,
+    kinematics and instruments act on what loads or reads the bridge, and damping on its decay
+    alone. Their parameters do not trade against the frequency nuisance, so a fit may hold it
+    at its profiled value (the record's first frequency) instead of fitting them on a model
+    whose free vibration drifts out of phase with the record's."""
+    return bool(active) and all(c.layer != "bridge" or c.id == "damping" for c, _ in active)
 
 
 def fit_all(fitter, trials, **kw):
