@@ -564,8 +564,11 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         higher modes do) a least-squares amplitude shrinks by the waveforms' correlation
         (Brynjarsdottir and O'Hagan 2014: a fit without the discrepancy is biased). The
         height minimising budget._quad_form over the calibration runs, with every other
-        mechanism and nuisance as fitted; its SD from the form's curvature (a change of 1)
-        and the fit's prior part (the joint's shape)."""
+        mechanism and nuisance as fitted and the covariance held about the least squares'
+        model, then about each estimate to its fixed point (a form whose covariance moved with
+        the trial height would favour any larger one); its SD from the form's curvature (a
+        change of 1), the fit's prior part (the joint's shape) and half the difference from
+        the least squares (what the two readings of the idealisation leave open)."""
         from scipy.optimize import minimize_scalar
         n_ = next(i for i, (c, _) in enumerate(active) if c.id == "joint_bump")
         cand, x1 = active[n_]
@@ -578,24 +581,45 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
                                        for i, a in enumerate(active)]), store)[0]
         e_g = secants(MM.realise(ctx, active), store)
 
-        def q(sc):
-            pp = {r.id: p0[r.id] + sc * (p1[r.id] - p0[r.id]) for r in cal}
-            res = {r.id: r.Y - r.zero[None, :] - pp[r.id] for r in cal}
-            return BG._quad_form(prob, cal, pp, res, bud, f1, e_g=e_g, freq=fd)
+        def at(sc):
+            return {r.id: p0[r.id] + sc * (p1[r.id] - p0[r.id]) for r in cal}
 
-        sol = minimize_scalar(q, bounds=(0.0, 3.0), method="bounded",
-                              options={"xatol": 1e-3, "maxiter": 30})
-        sc = float(sol.x)
-        if not 0.05 < sc < 2.95:
-            return active
+        def q(sc, centre):
+            """The form of the residual at height ``sc h1`` under the covariance built about
+            ``centre`` (held, not moved with ``sc``: a covariance that grows with the signal,
+            rebuilt about each trial, would lower the form for any larger amplitude)."""
+            pp = at(sc)
+            res = {r.id: r.Y - r.zero[None, :] - pp[r.id] for r in cal}
+            return BG._quad_form(prob, cal, centre, res, bud, f1, e_g=e_g, freq=fd)
+
+        sc = 1.0
+        for it in range(8):
+            # iteratively reweighted: the covariance about the least squares, then about each
+            # estimate, half-stepped after the first (the fixed point, which a full step can
+            # circle)
+            centre = at(sc)
+            sol = minimize_scalar(lambda v: q(v, centre), bounds=(0.0, 3.0), method="bounded",
+                                  options={"xatol": 1e-3, "maxiter": 30})
+            if not 0.05 < float(sol.x) < 2.95:
+                return active
+            sc_new = float(sol.x) if it == 0 else 0.5 * (sc + float(sol.x))
+            done = abs(sc_new - sc) < 2e-3 * sc_new
+            sc = sc_new
+            if done:
+                break
         d = 0.05 * sc
-        curv = (q(sc + d) - 2.0 * sol.fun + q(sc - d)) / d ** 2      # of Q in sc
+        centre = at(sc)
+        curv = (q(sc + d, centre) - 2.0 * q(sc, centre) + q(sc - d, centre)) / d ** 2
         h = sc * h1
         sd_q = abs(h1) * math.sqrt(2.0 / curv) if curv > 0 else float("inf")
+        # the estimator's own model form: the phase-coherent least squares and the energies
+        # answer different idealisation errors (a phase drift shrinks the first, unmodelled
+        # high-frequency energy inflates the second); half their difference is an SD of its own
+        sd_est = 0.5 * abs(h - h1)
         k0 = sum(len(c.params) for c, _ in active[:n_])      # the height's place in the fit
         pri = (final.sd_parts or {}).get("priors")
         sd_pri = float(pri[k0]) if pri is not None and len(pri) > k0 else 0.0
-        sd_h = math.hypot(sd_q, sd_pri * sc)
+        sd_h = math.sqrt(sd_q ** 2 + (sd_pri * sc) ** 2 + sd_est ** 2)
         x_new = np.array([h])
         final.x[n_] = x_new
         if final.sd:
