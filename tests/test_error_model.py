@@ -423,3 +423,35 @@ def test_profile_minimum_is_the_nuisance_profiled_at_its_prior_cost():
         assert got == pytest.approx(c + a * z0 ** 2 / (1 + a), abs=(1 + a) * 0.025 ** 2 + 1e-9)
     a, z0 = 40.0, 5.0
     assert BG.profile_minimum(a * (z - z0) ** 2) == pytest.approx(a * 9.0 + 4.0, rel=1e-9)
+
+
+def test_reweighted_scale_is_unbiased_where_the_covariance_grows_with_the_signal():
+    """An effect linear in its scale, ``y_i = a s_i (1 + b z_i) + sigma e_i``, under a form whose
+    covariance grows with the signal, ``sigma^2 + (b a_c s_i)^2``. Iteratively reweighted
+    (the covariance held about each estimate) the scale is unbiased and its curvature gives
+    its spread; minimising with the covariance moved with every trial scale favours a larger
+    one, by about ``b^2`` where the discrepancy dominates (the minimum of ``sum (u_i / a - 1)^2``
+    is ``sum u^2 / sum u``). 400 draws; the bounds are five standard errors."""
+    rng = np.random.default_rng(12)
+    s = np.linspace(0.2, 1.0, 60)
+    a_true, b, sig = 0.7, 0.3, 0.02
+    irls, moved, sd_pred = [], [], []
+    for _ in range(400):
+        y = a_true * s * (1 + b * rng.standard_normal(s.size)) + sig * rng.standard_normal(s.size)
+
+        def form(a, a_c):
+            return float(np.sum((y - a * s) ** 2 / (sig ** 2 + (b * a_c * s) ** 2)))
+
+        a, curv = BG.reweighted_scale(form)
+        irls.append(a)
+        sd_pred.append(math.sqrt(2.0 / curv))
+        from scipy.optimize import minimize_scalar
+        moved.append(float(minimize_scalar(lambda v: form(v, v), bounds=(0.05, 3.0),
+                                           method="bounded").x))
+    irls, moved = np.array(irls), np.array(moved)
+    se = irls.std() / math.sqrt(irls.size)
+    assert abs(irls.mean() - a_true) < 5 * se
+    assert moved.mean() - a_true > 0.5 * b ** 2 * a_true          # biased up, by ~ b^2 a
+    assert abs(np.mean(sd_pred) / irls.std() - 1) < 0.15
+    # the effect absent: the minimum at the bound, no scale returned
+    assert BG.reweighted_scale(lambda a, a_c: (a - 0.0) ** 2 / (1 + a_c ** 2)) == (None, None)

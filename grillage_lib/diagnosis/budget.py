@@ -517,6 +517,38 @@ def energy_profile(prob, runs, preds_z, budget, f1_load):
     return EnergyProfile(e, float(f1_load))
 
 
+def reweighted_scale(form, lo=0.0, hi=3.0, edge=0.05, max_iter=8, rtol=2e-3):
+    """The scale ``a`` of an effect linear in it (the prediction ``P0 + a (P1 - P0)``, ``a = 1``
+    where it was fitted) that minimises an error model's quadratic form whose covariance grows
+    with the signal, by iteratively reweighted least squares: ``form(a, a_c)`` is the form of
+    the residual at ``a`` with the covariance built about the model at ``a_c``. Minimised
+    about ``a_c = 1``, then about each estimate, half-stepped to the fixed point (a full step
+    can circle it). Minimising ``form(a, a)`` instead, the covariance moving with the trial,
+    favours a larger ``a``: a larger signal carries a larger allowed discrepancy.
+
+    Returns ``(a, curvature)``, the curvature ``d^2 form / da^2`` at the fixed point with the
+    covariance held there (``2 / curvature`` is ``a``'s variance), or ``(None, None)`` where
+    the minimum sits within ``edge`` of a bound (the effect not identified within
+    ``lo``..``hi``)."""
+    from scipy.optimize import minimize_scalar
+    a = 1.0
+    for it in range(max_iter):
+        a_c = a
+        sol = minimize_scalar(lambda v: form(v, a_c), bounds=(lo, hi), method="bounded",
+                              options={"xatol": 1e-3, "maxiter": 30})
+        x = float(sol.x)
+        if not lo + edge < x < hi - edge:
+            return None, None
+        a_new = x if it == 0 else 0.5 * (a + x)
+        done = abs(a_new - a) < rtol * abs(a_new)
+        a = a_new
+        if done:
+            break
+    d = 0.05 * a
+    curv = (form(a + d, a) - 2.0 * form(a, a) + form(a - d, a)) / d ** 2
+    return a, curv
+
+
 def profile_minimum(values):
     """``min_z [v(z) + z^2]`` over ``PROFILE_DENSE`` for a quantity ``values`` given at the
     nuisance's ``PROFILE_Z`` prior SDs, interpolated by a cubic spline (not-a-knot: exact for a

@@ -569,7 +569,6 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         the trial height would favour any larger one); its SD from the form's curvature (a
         change of 1), the fit's prior part (the joint's shape) and half the difference from
         the least squares (what the two readings of the idealisation leave open)."""
-        from scipy.optimize import minimize_scalar
         n_ = next(i for i, (c, _) in enumerate(active) if c.id == "joint_bump")
         cand, x1 = active[n_]
         h1 = float(x1[0])
@@ -592,24 +591,9 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
             res = {r.id: r.Y - r.zero[None, :] - pp[r.id] for r in cal}
             return BG._quad_form(prob, cal, centre, res, bud, f1, e_g=e_g, freq=fd)
 
-        sc = 1.0
-        for it in range(8):
-            # iteratively reweighted: the covariance about the least squares, then about each
-            # estimate, half-stepped after the first (the fixed point, which a full step can
-            # circle)
-            centre = at(sc)
-            sol = minimize_scalar(lambda v: q(v, centre), bounds=(0.0, 3.0), method="bounded",
-                                  options={"xatol": 1e-3, "maxiter": 30})
-            if not 0.05 < float(sol.x) < 2.95:
-                return active
-            sc_new = float(sol.x) if it == 0 else 0.5 * (sc + float(sol.x))
-            done = abs(sc_new - sc) < 2e-3 * sc_new
-            sc = sc_new
-            if done:
-                break
-        d = 0.05 * sc
-        centre = at(sc)
-        curv = (q(sc + d, centre) - 2.0 * q(sc, centre) + q(sc - d, centre)) / d ** 2
+        sc, curv = BG.reweighted_scale(lambda v, c: q(v, at(c)))
+        if sc is None:
+            return active
         h = sc * h1
         sd_q = abs(h1) * math.sqrt(2.0 / curv) if curv > 0 else float("inf")
         # the estimator's own model form: the phase-coherent least squares and the energies
