@@ -432,6 +432,7 @@ def test_reweighted_scale_is_unbiased_where_the_covariance_grows_with_the_signal
     its spread; minimising with the covariance moved with every trial scale favours a larger
     one, by about ``b^2`` where the discrepancy dominates (the minimum of ``sum (u_i / a - 1)^2``
     is ``sum u^2 / sum u``). 400 draws; the bounds are five standard errors."""
+    from scipy.optimize import minimize_scalar
     rng = np.random.default_rng(12)
     s = np.linspace(0.2, 1.0, 60)
     a_true, b, sig = 0.7, 0.3, 0.02
@@ -445,7 +446,6 @@ def test_reweighted_scale_is_unbiased_where_the_covariance_grows_with_the_signal
         a, curv = BG.reweighted_scale(form)
         irls.append(a)
         sd_pred.append(math.sqrt(2.0 / curv))
-        from scipy.optimize import minimize_scalar
         moved.append(float(minimize_scalar(lambda v: form(v, v), bounds=(0.05, 3.0),
                                            method="bounded").x))
     irls, moved = np.array(irls), np.array(moved)

@@ -575,10 +575,11 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         if abs(h1) < 1e-6:
             return active
         store = {r.id: (r.arrival, r.dspeed, r.dlane, r.speed, r.lane) for r in runs}
-        p1, fd, _ = profiled(MM.realise(ctx, active), store)
+        st1 = MM.realise(ctx, active)
+        p1, fd, _ = profiled(st1, store)
         p0 = profiled(MM.realise(ctx, [a if i != n_ else (cand, np.zeros(1))
                                        for i, a in enumerate(active)]), store)[0]
-        e_g = secants(MM.realise(ctx, active), store)
+        e_g = secants(st1, store)
 
         def at(sc):
             return {r.id: p0[r.id] + sc * (p1[r.id] - p0[r.id]) for r in cal}
@@ -595,6 +596,9 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         if sc is None:
             return active
         h = sc * h1
+        p_h = cand.params[0]
+        if not p_h.lo <= h <= p_h.hi:          # beyond the mechanism's range: not identified
+            return active
         sd_q = abs(h1) * math.sqrt(2.0 / curv) if curv > 0 else float("inf")
         # the estimator's own model form: the phase-coherent least squares and the energies
         # answer different idealisation errors (a phase drift shrinks the first, unmodelled
