@@ -16,7 +16,11 @@ sensors:
   0.5 % above the engineer's and nothing else changes (no static effect);
 * ``damping``: the damping ratio 1.5 times the engineer's (2 % -> 3 %);
 * ``heavy_added_mass``: 35 % of the bridge's mass added (a heavy overlay and utilities; the
-  first frequency 13.5 % low, four frequency-budget SDs).
+  first frequency 13.5 % low, four frequency-budget SDs);
+* ``gain``: one strain gauge reading 6 % high (``GAIN``), about one SD of a grillage's 5 %
+  strain allowance but four and a half of what these records, a mesh and mass-form gap from
+  the model, show of the idealisation (budget.data_scale's floor, 1 %, and the measured
+  discretisation part, 0.3 %).
 """
 from __future__ import annotations
 
@@ -31,7 +35,8 @@ from conftest import generator_module
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "tests" / "data" / "budget_cases"
 RUNS = ((1, 15.0, 1), (2, 35.0, 1), (3, 25.0, 1))
-KINDS = ("null", "added_mass", "frequency", "damping", "heavy_added_mass")
+KINDS = ("null", "added_mass", "frequency", "damping", "heavy_added_mass", "gain")
+GAIN = 0.06                   # a gauge reading 6 % high: about one SD of the 5 % allowance
 HEAVY_MASS_FRACTION = 0.35    # a heavy overlay and utilities: the first frequency 13.5 % low
 
 
@@ -66,6 +71,9 @@ def make(kind, out=OUT, seed=21):
     elif kind == "damping":
         p = gen.apply_effect(tr, gen.Effect("damping", 0.0), math.log(1.5), 1)
         params.append({"id": "damping", "parameters": p})
+    elif kind == "gain":
+        p = gen.apply_effect(tr, gen.Effect("sensor_gain", 0.0, amplitude=GAIN), GAIN, 1)
+        params.append({"id": "sensor_gain", "parameters": p})
     elif kind != "null":
         raise ValueError(kind)
     rng = np.random.default_rng(seed + 7)

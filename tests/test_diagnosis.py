@@ -295,11 +295,11 @@ def test_structural_case_names_bearing_restraint(results, cases):
     assert res.fit["heldout"]["after"]["rms"] < res.fit["heldout"]["before"]["rms"]
 
 
-@pytest.mark.xfail(strict=True, reason="known since the model-form budget (budget.py): a "
-                   "gain of 1.063 on one strain gauge only scales its prediction by less than "
-                   "the 5 % strain idealisation allowance, so it is fitted but listed under "
-                   "within_budget, not named (verdict no_missing_physics)")
 def test_instrument_case_names_the_sensor_gain(results, cases):
+    """A gain of 1.063 on one strain gauge: about one SD of the 5 % strain allowance, but the
+    records (a mass-form gap from the model) put the quasi-static discrepancy at the floor of
+    its scale (budget.data_scale), and the gain is named at its value (it was listed under
+    within_budget at the allowance, an xfail until the records' scale)."""
     res, truth = results["instrument"], _truth(cases["instrument"])
     assert _score(res, truth), res.text()
     got = res.mechanisms[0]["parameters"]

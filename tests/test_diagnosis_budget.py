@@ -14,7 +14,11 @@ stub fails one of its two tests:
   static effect). A stub that names whatever it fits fails here;
 * a 0.5 % frequency misfit alone (masses / 1.005^2) is seen as a frequency and names no
   mechanism, while a damping ratio 1.5 times the engineer's names ``damping`` (the identified
-  decay says so).
+  decay says so);
+* a strain gauge reading 6 % high, about one SD of the 5 % allowance, is named where the
+  records put the quasi-static discrepancy at the floor of their own scale
+  (budget.data_scale), and absorbed with the allowance as the evidence's scale; against the
+  null, where that scale names nothing.
 
 Runtime: one diagnosis per test, about 10-20 s each on one core.
 """
@@ -122,6 +126,46 @@ def test_three_percent_added_mass_is_within_a_real_bridges_budget(root):
         4.882427636 * (res.bridge.girder_y_m[-1] - res.bridge.girder_y_m[0]))
     assert abs(wb[0]["parameters"]["added_mass_psf"] - true) <= 0.1 * true
     assert not wb[0]["evidence_beyond_budget"]["material"]
+
+
+def test_gauge_six_percent_high_is_named_where_the_records_fit_closer_than_the_allowance(root):
+    """Against the null test (the records' own scale must not name a mechanism there): one
+    strain gauge reading 6 % high, about one SD of a grillage's 5 % strain allowance, on
+    records that otherwise differ from the model by a mesh and a mass-form gap. The records
+    put the quasi-static discrepancy at the floor of its scale (budget.data_scale: 0.2 of
+    the allowance, 1 %), and the gain is named at its value (within its abs_tol, a quarter
+    of the gain's departure from 1, or 2 reported SD). The same case judged with the
+    allowance as the evidence's scale absorbs the gain (evidence below its penalty: a gain
+    is the shape of a sensor's own idealised scale, and 6 % is about one SD of it): a stub
+    that keeps the allowance fails here, one that names whatever it fits fails the 3 %
+    added mass test."""
+    import json
+    res = _diagnosed("gain", root)
+    rep = res.report()
+    truth = json.loads((CASES / "gain" / "truth.json").read_text())["mechanisms"][0]
+    sid, g_true = truth["parameters"]["sensor"], truth["parameters"]["gain"]["value"]
+    assert rep["budget"][sid]["sources"]["data_scale"] == pytest.approx(0.2), res.text()
+    assert rep["verdict"] == "missing_physics", res.text()
+    assert _ids(res) == ["sensor_gain"], res.text()
+    got = rep["mechanisms"][0]
+    assert got["parameters"]["sensor"] == sid
+    g, sd = got["parameters"]["gain"], got["uncertainty"]["gain"]
+    assert abs(g - g_true) <= 0.25 * (g_true - 1) or abs(g - g_true) <= 2 * sd, (g, sd)
+    eb = got["evidence_beyond_budget"]
+    assert eb["material"] and eb["dchi2"] > eb["penalty"]
+    # with the allowance as the evidence's scale the gain is fitted and absorbed
+    from grillage_lib.diagnosis import budget as BG
+    keep = BG.data_scale
+    BG.data_scale = lambda *a, **k: (1.0, float("nan"))
+    try:
+        blind = Path(root) / "gain_allowance"
+        shutil.copytree(CASES / "gain", blind, ignore=shutil.ignore_patterns("truth.json"))
+        rep1 = diagnose(blind / "bridge.toml", blind).report()
+    finally:
+        BG.data_scale = keep
+    assert rep1["mechanisms"] == [] and rep1["verdict"] == "no_missing_physics"
+    wb = [m for m in rep1["within_budget"] if m["id"] == "sensor_gain"]
+    assert wb and wb[0]["evidence_beyond_budget"]["dchi2"] < wb[0]["evidence_beyond_budget"]["penalty"]
 
 
 def test_half_percent_frequency_misfit_names_no_mechanism(root):

@@ -455,3 +455,75 @@ def test_reweighted_scale_is_unbiased_where_the_covariance_grows_with_the_signal
     assert abs(np.mean(sd_pred) / irls.std() - 1) < 0.15
     # the effect absent: the minimum at the bound, no scale returned
     assert BG.reweighted_scale(lambda a, a_c: (a - 0.0) ** 2 / (1 + a_c ** 2)) == (None, None)
+
+
+def _scale_records(rng, s_true, n_sensors=9, n_runs=6, n=240, fs=50.0, gain=None):
+    """Strain records drawn from the error model at ``s_true`` times the 5 % allowance:
+    nine sensors each a cross-section of its own, six runs; each sensor's scale common to
+    every run, each crossing's discrepancy (exponential kernel, ``l = t_cross / 2``) and
+    white noise. ``gain``: per sensor factors on the record (a few sensors' own physics)."""
+    sensors = [SimpleNamespace(id=f"S{k}", kind="strain", x_m=5.0 + 10.0 * k, z_m=0.0)
+               for k in range(n_sensors)]
+    t = np.arange(n) / fs
+    f_qs = 0.25 * fs * 0.05
+    # the white noise's share below f_qs, as the pipeline measures it (its low-pass's)
+    w = np.random.default_rng(0).normal(size=200_000)
+    noise = SimpleNamespace(sigma=np.full(n_sensors, 0.01), tau=np.ones(n_sensors),
+                            qs_fraction=np.full(n_sensors, np.var(lowpass(w, f_qs, fs))))
+    prob = SimpleNamespace(ctx=SimpleNamespace(sensors=sensors), noise=noise)
+    bud = BG.Budget(sensors, np.zeros(n_sensors), np.full(n_sensors, 0.05), 0.0, 0.03,
+                    band_hz=(0.25 * fs * 0.05, 0.4 * fs), band_noise=np.full(n_sensors, 0.5),
+                    section=BG.sections(sensors, span_m=50.0))
+    K = np.exp(-np.abs(t[:, None] - t[None, :]) / 2.0)
+    L = np.linalg.cholesky(K + 1e-10 * np.eye(n))
+    b = 0.05 * s_true
+    common = b * rng.normal(size=n_sensors)
+    g = np.ones(n_sensors) if gain is None else np.asarray(gain, float)
+    runs, preds = [], {}
+    for i in range(n_runs):
+        bump = np.exp(-0.5 * ((t - 2.4 - 0.1 * i) / 0.6) ** 2)
+        P = np.outer(bump, np.linspace(0.6, 1.2, n_sensors))
+        S = np.abs(lowpass(P, bud.band_hz[0], fs))
+        Y = (P * (1 + common) + b * S * (L @ rng.normal(size=(n, n_sensors)))) * g
+        Y += 0.01 * rng.normal(size=P.shape)
+        r = SimpleNamespace(id=f"r{i}", t=t, Y=Y, zero=np.zeros(n_sensors), fit0=0, fs=fs,
+                            arrival=0.5, t_cross=4.0, pre_n=0)
+        runs.append(r)
+        preds[r.id] = P
+    return prob, runs, preds, bud
+
+
+def test_data_scale_reads_the_discrepancys_size_and_not_a_few_sensors_physics():
+    """budget.data_scale on records drawn from the error model at 0.4 of the allowance: over
+    40 draws its median is 0.4 within 20 % (measured: 0.356, 11 % low, the scaled chi-square's
+    median of a sum that two degrees of freedom per sensor dominate, one common scale and a
+    crossing's; the spread per draw is 17 %, so the median of 40 is good to about 3 %). A
+    25 % gain on two of the nine sensors (a gauge, a girder: physics of its own, 25 noise SD
+    there) moves it by less than 30 % (measured 19 %: a median moves by about one order
+    statistic of nine for two sensors beyond it), while the mean of Q / E over the sensors, a
+    likelihood's reading, is pulled far beyond the allowance (measured 15.6, asserted > 2).
+    Records that fit to their noise give the floor; records twice as far as the allowance
+    keep it. The bounds were set after the measurement, each with a margin over it."""
+    rng = np.random.default_rng(31)
+    est, est_g, mean_g = [], [], []
+    for _ in range(40):
+        seed = int(rng.integers(1 << 31))
+        prob, runs, preds, bud = _scale_records(np.random.default_rng(seed), 0.4)
+        est.append(BG.data_scale(prob, runs, preds, bud, 1.0)[0])
+        gain = np.ones(9)
+        gain[[2, 6]] = 1.25
+        prob, runs, preds, bud = _scale_records(np.random.default_rng(seed), 0.4, gain=gain)
+        est_g.append(BG.data_scale(prob, runs, preds, bud, 1.0)[0])
+        jd = BG.judge(prob, runs, preds, BG.with_data_scale(bud, est_g[-1]), 1.0)
+        mean_g.append(np.mean([v["Q"] / v["expected"] for v in jd.values()]))
+    assert abs(np.median(est) / 0.4 - 1) < 0.2, np.median(est)
+    assert abs(np.median(est_g) / np.median(est) - 1) < 0.3, (np.median(est_g), np.median(est))
+    assert np.median(mean_g) > 2.0, np.median(mean_g)   # what the gains do to a mean
+    prob, runs, preds, bud = _scale_records(np.random.default_rng(1), 0.0)
+    assert BG.data_scale(prob, runs, preds, bud, 1.0)[0] == BG.DATA_SCALE_FLOOR
+    prob, runs, preds, bud = _scale_records(np.random.default_rng(2), 2.0)
+    assert BG.data_scale(prob, runs, preds, bud, 1.0)[0] == 1.0
+    # the scaled budget: the quasi-static allowance times the scale, the rest as it was
+    half = BG.with_data_scale(bud, 0.5)
+    assert np.allclose(half.relative, 0.025) and half.frequency == bud.frequency
+    assert np.allclose(BG.with_data_scale(half, 1.0).idealisation, bud.idealisation)

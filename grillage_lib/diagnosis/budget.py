@@ -74,7 +74,18 @@ idealisation is; damping is left to the modal data (the decay).
   Structures 28 (2006) 63-71). The constants are the low end of those ranges (the allowance
   is a standard deviation, not a bound), fixed before any independent case was scored and
   never tuned on a case's score. ``diagnose(..., idealisation_scale=s)`` multiplies them (0:
-  records of the same idealisation, where only the discretisation part is left).
+  records of the same idealisation, where only the discretisation part is left). A strain
+  gauge on the web has the flange's allowance in the flange's terms
+  (:func:`neutral_axis_factor`: an error of the neutral axis's height moves every strain of
+  the section by the same amount, so a gauge near the axis errs by more in its own terms).
+
+**The records' own scale** (:func:`data_scale`): a bridge whose records the engineer's model
+fits more closely than the allowance says so on most of its sensors. The factor at which the
+model's median strain, deflection or tilt sensor sits at the budget test's median is the
+scale of the quasi-static allowance a mechanism's evidence is weighed under
+(:func:`evidence_beyond_budget`'s ``form_budget``; at most 1, at least ``DATA_SCALE_FLOOR``);
+each sensor is still judged against the allowance itself (the allowance bounds what an
+idealisation may do to any one sensor; the scale is what it does to the typical one).
 
 **The test** (error-domain falsification with thresholds from model and measurement
 uncertainty together: J.-A. Goulet and I. F. C. Smith, "Structural identification with
@@ -110,6 +121,15 @@ PROFILE_DENSE = np.linspace(-2.0, 2.0, 81)  # where the profile is minimised (in
 #: so its area, differ by 2.5 % from nominal, taken as two SDs; a gauge factor's tolerance,
 #: about 1 %; the gauge's placement and bonding, about 1 %)
 MIRROR_ASYMMETRY = 0.02
+#: the least factor the records may put on the quasi-static idealisation allowance
+#: (:func:`data_scale`): 0.2 of 5 % is 1 %, a strain gauge's gauge-factor tolerance and a
+#: displacement transducer's calibration (MIRROR_ASYMMETRY's sources), below which no load
+#: test's records can say a model fits them better
+DATA_SCALE_FLOOR = 0.2
+#: the largest factor a strain gauge's height puts on its allowance (neutral_axis_factor): a
+#: gauge within a tenth of the bottom fibre's distance from the neutral axis reads little of
+#: the girder's bending and is allowed ten times the flange's relative discrepancy
+NEUTRAL_AXIS_FACTOR_MAX = 10.0
 
 SOURCES = {
     "idealisation": "grillage idealisation of a slab-on-girder bridge: strains and deflections "
@@ -117,6 +137,11 @@ SOURCES = {
                     "Zokaie et al. 1991; Barr et al. 2001; Chung and Sotelino 2006)",
     "discretisation": "measured: the engineer's model at twice the mesh along the span and with "
                       "the other mass form, RMS difference / RMS signal on the calibration runs",
+    "data_scale": "the records' own: the factor on the quasi-static allowance at which the "
+                  "engineer's model's median strain, deflection or tilt sensor sits at the "
+                  "median of the budget test's distribution (at most 1, at least the floor); "
+                  "a mechanism's evidence is weighed under it, the sensor judged against the "
+                  "allowance itself",
 }
 
 
@@ -138,13 +163,19 @@ class Budget:
                                     # other (mirror_groups); their scales share all but
                                     # MIRROR_ASYMMETRY
     idealisation_scale: float = 1.0   # the factor on every idealisation allowance (measure)
+    data_scale: float = 1.0           # the records' own factor on the quasi-static allowance
+                                      # (data_scale: at most 1, at least DATA_SCALE_FLOOR)
+    neutral_axis: np.ndarray = None   # per sensor: the factor its height puts on its
+                                      # allowance (neutral_axis_factor; in idealisation)
+    evidence_scale: float = 1.0       # the scale a mechanism's evidence is weighed at (the
+                                      # report's; the budget test keeps the allowance)
 
     def mirror_rho(self) -> np.ndarray:
         """Per sensor, the share of its scale's variance common to its mirror group (0 for a
         sensor with no mirror): ``1 - (MIRROR_ASYMMETRY / b_j)^2`` (the asymmetry an
         idealisation allowance too, scaled with the others)."""
         rho = np.zeros(len(self.sensors))
-        asym = MIRROR_ASYMMETRY * self.idealisation_scale
+        asym = MIRROR_ASYMMETRY * self.idealisation_scale * self.data_scale
         for g in self.mirror or []:
             if len(g) > 1:
                 b = self.relative[g]
@@ -172,7 +203,13 @@ class Budget:
                          "sources": {"discretisation": float(self.discretisation[j]),
                                      "idealisation": float(self.idealisation[j]),
                                      "discretisation_from": SOURCES["discretisation"],
-                                     "idealisation_from": SOURCES["idealisation"]}}
+                                     "idealisation_from": SOURCES["idealisation"],
+                                     "neutral_axis_factor": (
+                                         1.0 if self.neutral_axis is None
+                                         else float(self.neutral_axis[j])),
+                                     "data_scale": (float(self.evidence_scale)
+                                                    if s.kind != "accel" else 1.0),
+                                     "data_scale_from": SOURCES["data_scale"]}}
         out["first_frequency"] = {"relative": self.frequency,
                                   "sources": {"discretisation": self.f_discretisation,
                                               "idealisation": self.f_idealisation}}
@@ -213,14 +250,38 @@ def measure(prob, base, runs, fw, scale=1.0):
             den += np.sum(P0 ** 2, axis=0)
         disc = np.maximum(disc, np.sqrt(num / np.maximum(den, 1e-300)))
         df = max(df, abs(fw.first_frequency(bb, st.bkey) / f0 - 1.0))
-    ideal = np.array([IDEALISATION.get(s.kind, IDEALISATION["strain"]) for s in sensors]) * scale
+    na = neutral_axis_factor(b, sensors)
+    ideal = np.array([IDEALISATION.get(s.kind, IDEALISATION["strain"]) for s in sensors]) * na * scale
     band = dynamic_band(fw, b, base.bkey)
     return Budget(sensors, disc, ideal, df, IDEALISATION_FREQUENCY * scale,
                   wall_s=time.perf_counter() - t0,
                   dynamic_idealisation=IDEALISATION["accel"] * scale, band_hz=band,
                   band_noise=band_noise_fraction(runs, band),
                   section=sections(sensors, b.span_m), mirror=mirror_groups(b, sensors),
-                  idealisation_scale=float(scale))
+                  idealisation_scale=float(scale), neutral_axis=na)
+
+
+def neutral_axis_factor(bridge, sensors, cap=NEUTRAL_AXIS_FACTOR_MAX) -> np.ndarray:
+    """Per sensor, the factor on a strain gauge's relative allowance for its height: the
+    bottom fibre's distance from the girder's neutral axis over the gauge's,
+    ``z_na / |z_na - z|`` (at least 1, at most ``cap``; 1 for every other kind).
+
+    A grillage idealises a girder's neutral-axis height (effective width, composite action,
+    the concrete's modulus) as much as its stiffness: an error ``d`` of ``z_na`` moves the
+    strain ``(z_na - z) kappa`` at any height by ``kappa d``, the same absolute amount, so a
+    web gauge near the axis, which reads a fraction of the flange's strain, errs by that
+    fraction's inverse in its own terms. The allowance (IDEALISATION) is the bottom
+    flange's, where the sources compare strains."""
+    out = np.ones(len(sensors))
+    for j, s in enumerate(sensors):
+        if s.kind != "strain":
+            continue
+        z_na = float(getattr(bridge.girders[s.girder], "z_na_m", float("nan")))
+        if not (np.isfinite(z_na) and z_na > 0):
+            continue
+        lever = abs(z_na - float(s.z_m))
+        out[j] = float(np.clip(z_na / max(lever, 1e-9), 1.0, cap))
+    return out
 
 
 def dynamic_band(fw, bridge, bkey):
@@ -646,6 +707,7 @@ def judge(prob, runs, preds, budget, f1_hz, alpha=ALPHA_FAMILY, e_g=None, prior=
     V = np.zeros(ns)
     S = np.zeros(ns)
     As = np.zeros(ns)
+    Nd = np.zeros(ns)    # the dynamic data per sensor (one chi-square(1) each)
     dyn = [[] for _ in range(ns)]
     dvg = [[] for _ in range(ns)]
     sc_num, sc_den, sc_pc = np.zeros(ns), np.zeros(ns), np.zeros(ns)   # mirror contrasts
@@ -671,6 +733,7 @@ def judge(prob, runs, preds, budget, f1_hz, alpha=ALPHA_FAMILY, e_g=None, prior=
                                _profile_column(prof, r.id, j)))
                 E[j] += 1
                 V[j] += 2
+                Nd[j] += 1
             if dv is not None and e_mod > 0:
                 dyn[j].append((e_rec - sig[j] ** 2 * budget.band_noise[j]) / e_mod - 1)
             if Pl is None or m.sum() < 5:
@@ -725,11 +788,64 @@ def judge(prob, runs, preds, budget, f1_hz, alpha=ALPHA_FAMILY, e_g=None, prior=
         else:
             ex = math.sqrt(max(Qq[j] - En[j], 0.0) / max(S[j], 1e-300))
         p_c, q_c = p_mirror.get(j, (1.0, 0.0))
-        out[s.id] = {"Q": float(Q[j]), "expected": float(EE), "p": p,
+        # the quasi-static part alone (its data and moments without the dynamic data's)
+        Eq, Vq = EE - Nd[j], VV - 2 * Nd[j]
+        p_qs = (float(stats.chi2.sf(Qq[j] / (Vq / (2 * Eq)), 2 * Eq ** 2 / Vq))
+                if s.kind != "accel" and Eq > 0 and Vq > 0 else float("nan"))
+        out[s.id] = {"Q": float(Q[j]), "expected": float(EE), "p": p, "p_qs": p_qs,
                      "outside": bool(min(p, p_c) < alpha / n_tests), "excess": float(ex),
                      "budget": float(b[j] if s.kind != "accel" else budget.dynamic[j]),
                      "mirror_q": q_c, "mirror_p": p_c}
     return out
+
+
+def with_data_scale(budget, scale):
+    """The budget with the quasi-static idealisation allowance (every sensor but the
+    accelerometers; :attr:`Budget.dynamic` and the frequency budget are their own) times
+    ``scale`` (:func:`data_scale`)."""
+    qs = np.array([s.kind != "accel" for s in budget.sensors])
+    base = budget.idealisation / max(budget.data_scale, 1e-12)
+    return dataclasses.replace(budget, idealisation=np.where(qs, base * scale, base),
+                               data_scale=float(scale))
+
+
+def data_scale(prob, runs, preds, budget, f1_hz, lo=DATA_SCALE_FLOOR, hi=1.0, iters=10):
+    """The records' own factor on the quasi-static idealisation allowance: the ``s`` in
+    ``[lo, hi]`` at which the median over the strain, deflection and tilt sensors of the
+    budget test's quasi-static p-value (:func:`judge`'s ``p_qs``) of the model ``preds``
+    (the engineer's, nuisances fitted) is 1/2, by bisection in ``log s``.
+
+    The allowance (``IDEALISATION``) is the most a grillage's idealisation is allowed; a
+    bridge whose records the engineer's model fits more closely says so on most of its
+    sensors, and the discrepancy its model is granted is then that much smaller
+    (Kennedy and O'Hagan 2001 estimate the discrepancy's scale from the data; a median
+    rather than a likelihood, so that what a few sensors show, a girder's damage, a gauge,
+    a bearing, does not raise the scale that is to judge it). Never above ``hi`` (a model
+    worse than the allowance on most sensors keeps the allowance and is judged by it), never
+    below ``lo`` (DATA_SCALE_FLOOR). Returns (s, the median p at ``hi``)."""
+    qs = [j for j, s in enumerate(budget.sensors) if s.kind != "accel"]
+    if not qs or not np.any(budget.idealisation[qs] > 0):
+        return 1.0, float("nan")
+
+    def median_p(scale):
+        jd = judge(prob, runs, preds, with_data_scale(budget, scale), f1_hz)
+        p = [jd[budget.sensors[j].id]["p_qs"] for j in qs if budget.sensors[j].id in jd]
+        p = [v for v in p if np.isfinite(v)]
+        return float(np.median(p)) if p else float("nan")
+
+    p_hi = median_p(hi)
+    if not np.isfinite(p_hi) or p_hi <= 0.5:
+        return float(hi), p_hi
+    if median_p(lo) >= 0.5:
+        return float(lo), p_hi
+    a, b = math.log(lo), math.log(hi)
+    for _ in range(iters):
+        c = 0.5 * (a + b)
+        if median_p(math.exp(c)) >= 0.5:
+            b = c
+        else:
+            a = c
+    return float(math.exp(b)), p_hi
 
 
 def frequency_inside(record, model, budget):
@@ -1055,7 +1171,8 @@ def first_mode_damping(bridge) -> float:
 
 
 def evidence_beyond_budget(prob, runs, preds, preds_without, budget, f1_hz, freq=(None, None),
-                           e_g=None, damp=(None, None), freq_cost=(0.0, 0.0), only=None):
+                           e_g=None, damp=(None, None), freq_cost=(0.0, 0.0), only=None,
+                           form_budget=None):
     """The chi-square a mechanism buys under the error model (module docstring): the
     quadratic form of the residual without it less that with it, both with the covariance
     around the model with it (``preds``), the first frequency a datum of each
@@ -1075,7 +1192,11 @@ def evidence_beyond_budget(prob, runs, preds, preds_without, budget, f1_hz, freq
     evidence is then ``Q_without + cost_without - Q_with - cost_with``.
 
     A sensor outside the budget under both models (:func:`judge` on ``runs``) is left out of
-    both forms; with ``only`` (sensor indices), every sensor but those is left out too."""
+    both forms; with ``only`` (sensor indices), every sensor but those is left out too.
+
+    ``form_budget``: the budget the two forms are built with where it is not ``budget`` (the
+    records' own scale of the quasi-static allowance, :func:`data_scale`); which sensors are
+    outside is judged against ``budget``."""
     def resid(pp):
         return {r.id: r.Y - r.zero[None, :] - pp[r.id] for r in runs}
     # a sensor outside the budget under both models carries no evidence about the difference
@@ -1087,9 +1208,10 @@ def evidence_beyond_budget(prob, runs, preds, preds_without, budget, f1_hz, freq
             if s.id in jw and jw[s.id]["outside"] and jo[s.id]["outside"]}
     if only is not None:
         skip |= set(range(len(prob.ctx.sensors))) - set(only)
-    return (_quad_form(prob, runs, preds, resid(preds_without), budget, f1_hz, e_g=e_g,
+    fb = budget if form_budget is None else form_budget
+    return (_quad_form(prob, runs, preds, resid(preds_without), fb, f1_hz, e_g=e_g,
                        freq=freq[1], damp=damp[1], skip=skip)
-            - _quad_form(prob, runs, preds, resid(preds), budget, f1_hz, e_g=e_g, freq=freq[0],
+            - _quad_form(prob, runs, preds, resid(preds), fb, f1_hz, e_g=e_g, freq=freq[0],
                          damp=damp[0], skip=skip)
             + float(freq_cost[1]) - float(freq_cost[0]))
 

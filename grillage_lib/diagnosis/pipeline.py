@@ -315,6 +315,22 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     fitter = Fitter(prob, cal)
     base_fit = fitter.fit([], with_sd=False)
     base_fit.apply(cal)
+    # the records' own scale of the quasi-static idealisation allowance, read from the
+    # engineer's model at its fitted nuisances (budget.data_scale: its median sensor at the
+    # budget test's median; at most the allowance, at least DATA_SCALE_FLOOR of it)
+    t1 = time.perf_counter()
+    s_data, p_hi = BG.data_scale(prob, cal, preds_for(base, cal), bud, f1)
+    bud_ev = BG.with_data_scale(bud, s_data)   # a mechanism's evidence is weighed under this
+    bud.evidence_scale = s_data        # reported; the budget test keeps the allowance
+    timing["budget_s"] += time.perf_counter() - t1
+    if s_data < 1.0:
+        ctx.notes.append(f"model-form budget: the records put the quasi-static idealisation "
+                         f"discrepancy at {s_data:.2f} of the allowance (the engineer's model's "
+                         f"median strain, deflection or tilt sensor at the budget test's median "
+                         f"there; its median p-value {p_hi:.2f} at the full allowance): a "
+                         f"mechanism's evidence is weighed under that, each sensor still judged "
+                         f"against the full allowance")
+    log(f"budget data scale {s_data:.3f} ({time.perf_counter() - t1:.1f} s)")
     scr = Screener(prob, cal, base, base_fit)
     scr.added_mass_psf = psf_from_f1
     screens = scr.screen_all(cands)
@@ -734,7 +750,8 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
             p_wo, f_wo, cost_wo = profiled(st_wo, nuis_a)
             z_wo = BG.damping_datum(BG.first_mode_damping(st_wo.bridge), z_base, mrec, mbase)
             ev = BG.evidence_beyond_budget(prob, cal, pa_p, p_wo, bud, f1, (f_with, f_wo), esd_a,
-                                           (z_with, z_wo), (cost_with, cost_wo))
+                                           (z_with, z_wo), (cost_with, cost_wo),
+                                           form_budget=bud_ev)
             sd_t = stiff_nuis[0][0]
             if c.id == "diaphragm_stiffness" and sd_t > 0:
                 # the mechanism's parameter is the transverse stiffness, an idealisation of its
@@ -752,7 +769,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
                                            mbase)
                     evs.append(BG.evidence_beyond_budget(
                         prob, cal, pa_p, p_z, bud, f1, (f_with, f_z), esd_a, (z_with, z_z),
-                        (cost_with, cost_z)))
+                        (cost_with, cost_z), form_budget=bud_ev))
                 log(f"  evidence of {c.label} before its own idealisation is profiled: {ev:.1f}")
                 ev = BG.profile_minimum(evs)
             # material also when the model without it is falsified on the first frequency (outside
@@ -874,7 +891,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
                 for r in cal:
                     r.arrival, r.dspeed, r.dlane = keep[r.id]
                 return (BG.evidence_beyond_budget(prob, cal, p_w, p_o, bud, f1, e_g=esd_a,
-                                                  only=outside_idx)
+                                                  only=outside_idx, form_budget=bud_ev)
                         - scr.penalty(mechs[-1]))
 
             new_active, current, r_cur = select(list(named), current, r_cur, exclude,

@@ -217,6 +217,13 @@ class DiagnosisResult:
             ff = bud.get("first_frequency", {})
             L.append("[[Model-form budget]] relative SD allowed (discretisation measured + "
                      "idealisation allowance); excess = residual beyond noise / signal")
+            ds = next((v["sources"].get("data_scale") for k, v in bud.items()
+                       if k != "first_frequency" and "sources" in v
+                       and v["sources"].get("data_scale", 1.0) != 1.0), None)
+            if ds is not None:
+                L.append(f"    the records' own scale of the quasi-static allowance: {ds:.2f} (a "
+                         f"mechanism's evidence is weighed under it; each sensor is judged "
+                         f"against the allowance)")
             if ff:
                 L.append(f"    first frequency  budget {100 * ff['relative']:.2f} % "
                          f"(limit {100 * (ff.get('limit') or float('nan')):.2f} %), misfit "
