@@ -15,8 +15,8 @@ from . import mechanisms as MM
 from .forward import Forward, sensor_specs
 from .locate import (Noise, load_runs, pooled_noise, provisional_zero,
                      qs_noise_fraction, residual_cells, robust_sigma, zero_and_noise)
-from .select import (A_MIN, EPS_PRIOR, MAX_MECHANISMS, PRIOR_BASED, SCREEN_TOP, Fitter,
-                     Problem, Screener, consistency, leaves_modes_alone)
+from .select import (A_MIN, EPS_PRIOR, MAX_MECHANISMS, MAX_PARTIAL_MECHANISMS, PRIOR_BASED,
+                     SCREEN_TOP, Fitter, Problem, Screener, consistency, leaves_modes_alone)
 
 #: candidates fitted per round when the slots of absorbed mechanisms are refilled (ranked by
 #: their evidence beyond the budget, which costs two simulations per run each)
@@ -379,14 +379,15 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
                             "from": "decay"})
             log(f"  damping from the decay: {ratio:.4f} (decay chi-square {d_decay:.1f}, "
                 f"penalty {scr.penalty(damp_c):.1f})")
-    def select(active, current, r_cur, exclude=frozenset(), rank=None, top_k=SCREEN_TOP):
+    def select(active, current, r_cur, exclude=frozenset(), rank=None, top_k=SCREEN_TOP,
+               cap=None):
         """Forward selection from ``active`` (fitted as ``current``, its whitened residual
         ``r_cur``): each round screens the candidates not yet in (nor in ``exclude``: labels,
         or ids excluded whatever their choice), fits the best ``top_k`` and accepts the best
-        by its BIC gain, up to ``max_mechanisms``; with ``rank(fit, mechanisms)`` (the gain
+        by its BIC gain, up to ``max_mechanisms`` (``cap`` where given); with ``rank(fit, mechanisms)`` (the gain
         beyond the budget less the penalty), by that instead, where it is positive.
         Returns (active, current, r_cur)."""
-        while len(active) < max_mechanisms:
+        while len(active) < (cap or max_mechanisms):
             ids = {c.id for c, _ in active}
             if active:
                 sc = scr.screen_all(cands, r_cur, skip_ids=ids)
@@ -643,285 +644,331 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     base_once = {}
     refilled = False          # whether the slots of mechanisms the budget absorbed were refilled
     refit_next = True         # whether a pass may still be followed by the named model's refit
-    for pass_ in range(4):       # at most: first, named refit, refill, named refit
-        if active:
-            # mechanisms that leave the modes alone are fitted at the record's first frequency
-            # (the frequency nuisance at its profiled value, as the budget judges them)
-            u_fit = 0.0
-            if leaves_modes_alone(active):
-                st0 = MM.realise(ctx, active)
-                m_rec = modal_ref["record"] or (modal0.get("record") or [None])[0]
-                m_bef = modal_ref["before"] or (modal0.get("before") or [None])[0]
-                fd = BG.frequency_datum(fw.first_frequency(st0.bridge, st0.bkey), f_base,
-                                        m_rec, m_bef)
-                u_fit = BG.profiled_frequency(fd, bud.frequency)[0]
-            final = fitter.fit(active, max_nfev=8, with_sd=True, kinematic=True,
-                               frequency_sd=bud.frequency, budget=bud, mass_scale=u_fit)
-            final.apply(cal)
-            active = [(c, x) for (c, _), x in zip(final.active, final.x)]
-            if any(c.id == "joint_bump" for c, _ in active):
-                active = bump_by_error_model(active, final)
-        else:
-            final = current
-        st_final = MM.realise(ctx, active)
-        timing["final_fit_s"] = time.perf_counter() - t0
-
-        # ---------------------------------------------------------------- show
-        t0 = time.perf_counter()
-        # nuisances under each model: the calibration runs' from the fits; the held-out runs'
-        # (arrival, blank speed and path, speed and path within the notes' precision) estimated
-        # from their records under each model, as for any run
-        nuis_a = {r.id: (r.arrival, r.dspeed, r.dlane, r.speed, r.lane) for r in cal}
-        nuis_b = {r.id: base_fit.nuis[r.id] + (r.speed, r.lane) for r in cal}
-        for r in hold:
-            keep = (r.arrival, r.dspeed, r.dlane, r.speed, r.lane)
-            nuis_b[r.id] = nuis0[r.id] + (r.speed, r.lane)        # located under the base model
+    extended = None           # the state before the partial explanation was extended
+    pruned = False            # whether its mechanisms the budget does not support were left out
+    while True:
+        for pass_ in range(4):       # at most: first, named refit, refill, named refit
             if active:
-                if r.speed_blank:
-                    prob.search_blank(st_final, r, "speed", local=True)
-                if r.lane_blank:
-                    prob.search_blank(st_final, r, "lane", local=True)
-                r.arrival, _ = prob.fit_arrival(st_final, r)
-                prob.refine_kinematics(st_final, r)
-            nuis_a[r.id] = (r.arrival, r.dspeed, r.dlane, r.speed, r.lane)
-            r.arrival, r.dspeed, r.dlane, r.speed, r.lane = keep
-
-        # the engineer's model's predictions and energy secants do not change between the
-        # passes (its nuisances are the same): made once
-        if "pb" not in base_once:
-            base_once["pb"] = preds_with(base, nuis_b)
-        pb = base_once["pb"]
-        if any(c.id == "damping" for c, _ in active):
-            # the damping ratio read from the decay, not from the time-domain fit, where it trades
-            # against the phase drift a frequency a few per cent off makes over the free vibration
-            # (budget.damping_datum: the identification's own bias cancels in the ratio)
-            md = MI.record_modes(prob, runs, pb, pb, f1)
-            zr, zb = ((md.get(k) or [None])[0] for k in ("record", "before"))
-            if zr and zb and (zr.get("zeta") or 0) > 0 and (zb.get("zeta") or 0) > 0 and z_base > 0:
-                n_ = next(i for i, (c, _) in enumerate(active) if c.id == "damping")
-                ratio = b.damping.ratio * zr["zeta"] / zb["zeta"]
-                sd_ln = math.hypot((zr.get("zeta_sd") or 0.0) / zr["zeta"],
-                                   (zb.get("zeta_sd") or 0.0) / zb["zeta"])
-                x_new = np.array([math.log(max(ratio, 1e-4))])
-                active[n_] = (active[n_][0], x_new)
-                final.x[n_] = x_new
-                if final.sd:
-                    final.sd[n_] = np.array([sd_ln])
-                    final.sd_parts = None
-                st_final = MM.realise(ctx, active)
-                log(f"  damping ratio from the decay: {ratio:.4f} (ln SD {sd_ln:.3f})")
-        pa = preds_with(st_final, nuis_a)
-        fit = {
-            "calibration": {"runs": [r.id for r in cal], "before": metrics(prob, cal, pb),
-                            "after": metrics(prob, cal, pa)},
-            "heldout": {"runs": [r.id for r in hold], "before": metrics(prob, hold, pb) if hold else {},
-                        "after": metrics(prob, hold, pa) if hold else {}},
-        }
-        ok_before, worst_before = consistency(prob, runs, pb)
-        extra = None
-        if any(c.id in PRIOR_BASED for c, _ in active):
-            # a mechanism resting on priors (quarter-vehicle masses and tires, the joint's
-            # shape) reproduces its own effect to about EPS_PRIOR: that share is allowed
-            st_wo = MM.realise(ctx, [(c, x) for c, x in active if c.id not in PRIOR_BASED])
-            pwo = preds_with(st_wo, nuis_a)
-            extra = {rid: (EPS_PRIOR * (pa[rid] - pwo[rid])) ** 2 for rid in pa}
-        ok_after, worst_after = consistency(prob, runs, pa, extra_var=extra)
-        cells1 = residual_cells(runs, residuals(pa, runs), sensors, noise, f_qs)
-        modal = MI.record_modes(prob, runs, pb, pa, f1)
-        # each named mechanism's evidence beyond the budget: the chi-square its effect buys when
-        # the residual's covariance holds the budget's discrepancy as well as the noise
-        # (the first frequency a datum of its own, sharing the frequency budget with the dynamic
-        # data: budget.frequency_datum, budget.energy_frequency_secant)
-        mrec = (modal.get("record") or [None])[0]
-        mbase = (modal.get("before") or [None])[0]
-        # from here on, the frequency and damping data are the final identification's
-        modal_ref.update(record=mrec, before=mbase)
-        esd_a = secants(st_final, nuis_a)
-        if "esd_b" not in base_once:
-            base_once["esd_b"] = secants(base, nuis_b)
-        esd_b = base_once["esd_b"]
-        z_with = BG.damping_datum(BG.first_mode_damping(st_final.bridge), z_base, mrec, mbase)
-
-        pa_p, f_with, cost_with = profiled(st_final, nuis_a)
-        f_in_with = BG.frequency_inside(mrec, f1_read(st_final), bud)[0]
-        material = {}
-        for c, _ in active:
-            st_wo = MM.realise(ctx, [(cc, xx) for cc, xx in active if cc is not c])
-            p_wo, f_wo, cost_wo = profiled(st_wo, nuis_a)
-            z_wo = BG.damping_datum(BG.first_mode_damping(st_wo.bridge), z_base, mrec, mbase)
-            ev = BG.evidence_beyond_budget(prob, cal, pa_p, p_wo, bud, f1, (f_with, f_wo), esd_a,
-                                           (z_with, z_wo), (cost_with, cost_wo),
-                                           form_budget=bud_ev)
-            sd_t = stiff_nuis[0][0]
-            if c.id == "diaphragm_stiffness" and sd_t > 0:
-                # the mechanism's parameter is the transverse stiffness, an idealisation of its
-                # own (budget.transverse_nuisance): its evidence is what it buys beyond the
-                # model without it with that stiffness free at its prior cost, profiled on the
-                # models at PROFILE_Z of its SD (budget.profile_minimum)
-                evs = []
-                for z in BG.PROFILE_Z:
-                    if z == 0.0:
-                        evs.append(ev)
-                        continue
-                    st_z = BG.transverse_scaled_state(st_wo, z * sd_t)
-                    p_z, f_z, cost_z = profiled(st_z, nuis_a)
-                    z_z = BG.damping_datum(BG.first_mode_damping(st_z.bridge), z_base, mrec,
-                                           mbase)
-                    evs.append(BG.evidence_beyond_budget(
-                        prob, cal, pa_p, p_z, bud, f1, (f_with, f_z), esd_a, (z_with, z_z),
-                        (cost_with, cost_z), form_budget=bud_ev))
-                log(f"  evidence of {c.label} before its own idealisation is profiled: {ev:.1f}")
-                ev = BG.profile_minimum(evs)
-            # material also when the model without it is falsified on the first frequency (outside
-            # the frequency budget) and the model with it is not: the profiled nuisance prices a
-            # gap by its prior alone, the frequency test by where it lies
-            f_out_wo = f_in_with and not BG.frequency_inside(mrec, f1_read(st_wo), bud)[0]
-            material[c.label] = (ev, scr.penalty(c), ev > scr.penalty(c) or f_out_wo)
-            log(f"  evidence beyond the budget of {c.label}: {ev:.1f} (penalty {scr.penalty(c):.1f})"
-                + ("; without it the first frequency is outside its budget" if f_out_wo else ""))
-        # the budget test of the engineer's model and of the named model (the material mechanisms
-        # only: a fitted mechanism the budget absorbs is not named, so the verdict does not rest
-        # on it), each with the frequency nuisance profiled; the frequency itself is judged on
-        # its own (budget.frequency_inside)
-        pb_p = profiled(base, nuis_b)[0]      # on this pass's identified frequency
-        named = [(c, x) for c, x in active if material[c.label][2]]
-        f_named = None
-        if not named:
-            pn_p = pb_p
-        elif len(named) == len(active):
-            pn_p = pa_p
-        else:
-            st_n = MM.realise(ctx, named)
-            pn_p = profiled(st_n, nuis_a)[0]
-            f_named = f1_read(st_n)
-        # the named model falsified by the budget test: the largest set of its mechanisms whose
-        # model is not (error-domain falsification, Goulet and Smith 2013: of the candidate
-        # models, keep those the data do not falsify), whether or not the engineer's model is
-        # (largest_unfalsified_subset)
-        demoted = []
-
-        def prior_share(mechs):
-            """The model of ``mechs`` without its prior-based mechanisms (profiled), whose
-            effect the budget test allows EPS_PRIOR of (budget.judge); None without one."""
-            if not any(c.id in PRIOR_BASED for c, _ in mechs):
-                return None
-            st_w = MM.realise(ctx, [(c, x) for c, x in mechs if c.id not in PRIOR_BASED])
-            return profiled(st_w, nuis_a)[0], EPS_PRIOR
-
-        def falsified(p_s, f_s, mechs, e_g=esd_a):
-            j = BG.judge(prob, runs, p_s, bud, f1, e_g=e_g, prior=prior_share(mechs))
-            f_in = BG.frequency_inside(mrec, f_s, bud)[0] if f_s is not None else True
-            return (not f_in or any(v["outside"] for v in j.values()),
-                    sum(v["Q"] / max(v["expected"], 1e-300) for v in j.values()))
-
-        if len(named) >= 2 and falsified(
-                pn_p, f_named if f_named is not None else f1_read(st_final), named)[0]:
-            def judged(sub):
-                st_s = MM.realise(ctx, [named[i] for i in sub])
-                p_s = profiled(st_s, nuis_a)[0]
-                f_s = f1_read(st_s)
-                return (*falsified(p_s, f_s, [named[i] for i in sub]), (p_s, f_s))
-
-            found = largest_unfalsified_subset(len(named), judged)
-            if found is not None:
-                sub, (pn_p, f_named) = found
-                demoted = [c.label for i, (c, _) in enumerate(named) if i not in sub]
-                named = [named[i] for i in sub]
-                log("  falsified together, not named: " + ", ".join(demoted))
-        # the held-out fit of both models with the frequency nuisance profiled too (the models
-        # the budget test judges): a mechanism that is right on the decay but leaves the
-        # frequency as it was shows its improvement there, not in a free vibration drifting
-        # out of phase
-        blk_p = "heldout" if hold else "calibration"
-        rr_p = hold if hold else cal
-        fit[blk_p]["before_profiled"] = metrics(prob, rr_p, pb_p)
-        fit[blk_p]["after_profiled"] = metrics(prob, rr_p, pn_p)
-        verdict, budget_rep, _outside0 = materiality(prob, runs, pb_p, pn_p, bud, f1, modal, fit,
-                                                  bool(named), (esd_b, esd_a if named else esd_b),
-                                                  f_named, prior_share(named))
-        mp = magnitude_phase_rows(runs, sensors, pb, pa)
-        timing["show_s"] = time.perf_counter() - t0
-        absorbed = [c for c, _ in active if not material[c.label][2]]
-        refill = (not refilled and verdict == "unexplained" and bool(absorbed)
-                  and len(named) < max_mechanisms
-                  and any(v.get("after", {}).get("outside") for k, v in budget_rep.items()
-                          if k != "first_frequency"))
-        if pass_ == 3 or not refill and (not refit_next or not named
-                                          or len(named) == len(active)):
-            break
-        if first is None:
-            first = {"active": active, "final": final, "material": material,
-                     "named": {c.label for c, _ in named}, "verdict": verdict,
-                     "shown": (st_final, pa, fit, ok_after, worst_after, cells1, modal, named,
-                               demoted, verdict, budget_rep, mp, nuis_a)}
-        t0 = time.perf_counter()
-        if refill:
-            # the residual is unexplained and some fitted mechanisms are absorbed by the budget:
-            # their slots went to what the noise alone could not tell from model form. The
-            # selection is run again from the named mechanisms with the absorbed ones left out
-            # (at their location: an absorbed gauge's gain leaves the other gauges' open), its
-            # trials ranked by their evidence beyond the budget on the sensors the named model
-            # leaves outside it (what is to be explained), so that a mechanism the first
-            # selection ranked below them is tried
-            refilled = True
-            exclude = {c.label for c in absorbed} | {c.id for c in absorbed
-                                                     if c.id == "girder_damage"}
-            log("  unexplained, the budget absorbing " + ", ".join(c.label for c in absorbed)
-                + ": the selection again from the named model without them")
-            if named:
-                current = fitter.fit(list(named), max_nfev=8, with_sd=False)
+                # mechanisms that leave the modes alone are fitted at the record's first frequency
+                # (the frequency nuisance at its profiled value, as the budget judges them)
+                u_fit = 0.0
+                if leaves_modes_alone(active):
+                    st0 = MM.realise(ctx, active)
+                    m_rec = modal_ref["record"] or (modal0.get("record") or [None])[0]
+                    m_bef = modal_ref["before"] or (modal0.get("before") or [None])[0]
+                    fd = BG.frequency_datum(fw.first_frequency(st0.bridge, st0.bkey), f_base,
+                                            m_rec, m_bef)
+                    u_fit = BG.profiled_frequency(fd, bud.frequency)[0]
+                final = fitter.fit(active, max_nfev=8, with_sd=True, kinematic=True,
+                                   frequency_sd=bud.frequency, budget=bud, mass_scale=u_fit)
+                final.apply(cal)
+                active = [(c, x) for (c, _), x in zip(final.active, final.x)]
+                if any(c.id == "joint_bump" for c, _ in active):
+                    active = bump_by_error_model(active, final)
             else:
-                current = dataclasses.replace(base_fit, active=[], x=[], sd=None)
-            current.apply(cal)
-            r_cur = settle(list(named), current)
-            # the sensors the named model leaves outside the budget: what the slots are for
-            outside_idx = [j for j, s_ in enumerate(sensors)
-                           if budget_rep.get(s_.id, {}).get("after", {}).get("outside")]
+                final = current
+            st_final = MM.realise(ctx, active)
+            timing["final_fit_s"] = time.perf_counter() - t0
 
-            def beyond_budget(fr, mechs):
-                """A trial's evidence beyond the budget less its penalty (its own nuisances;
-                the dynamic data's secants of the model just shown): the noise alone ranked
-                the absorbed mechanisms first."""
-                keep = {r.id: (r.arrival, r.dspeed, r.dlane) for r in cal}
-                fr.apply(cal)
-                act = list(zip(mechs, fr.x))
-                st_w, st_o = MM.realise(ctx, act), MM.realise(ctx, act[:-1])
-                p_w = {r.id: prob.predict(st_w, r)[0] for r in cal}
-                p_o = {r.id: prob.predict(st_o, r)[0] for r in cal}
-                for r in cal:
-                    r.arrival, r.dspeed, r.dlane = keep[r.id]
-                return (BG.evidence_beyond_budget(prob, cal, p_w, p_o, bud, f1, e_g=esd_a,
-                                                  only=outside_idx, form_budget=bud_ev)
-                        - scr.penalty(mechs[-1]))
+            # ---------------------------------------------------------------- show
+            t0 = time.perf_counter()
+            # nuisances under each model: the calibration runs' from the fits; the held-out runs'
+            # (arrival, blank speed and path, speed and path within the notes' precision) estimated
+            # from their records under each model, as for any run
+            nuis_a = {r.id: (r.arrival, r.dspeed, r.dlane, r.speed, r.lane) for r in cal}
+            nuis_b = {r.id: base_fit.nuis[r.id] + (r.speed, r.lane) for r in cal}
+            for r in hold:
+                keep = (r.arrival, r.dspeed, r.dlane, r.speed, r.lane)
+                nuis_b[r.id] = nuis0[r.id] + (r.speed, r.lane)        # located under the base model
+                if active:
+                    if r.speed_blank:
+                        prob.search_blank(st_final, r, "speed", local=True)
+                    if r.lane_blank:
+                        prob.search_blank(st_final, r, "lane", local=True)
+                    r.arrival, _ = prob.fit_arrival(st_final, r)
+                    prob.refine_kinematics(st_final, r)
+                nuis_a[r.id] = (r.arrival, r.dspeed, r.dlane, r.speed, r.lane)
+                r.arrival, r.dspeed, r.dlane, r.speed, r.lane = keep
 
-            new_active, current, r_cur = select(list(named), current, r_cur, exclude,
-                                                rank=beyond_budget, top_k=REFILL_TOP)
-            if len(new_active) > len(named):
-                if any(c.id == "girder_damage" for c, _ in new_active[len(named):]):
-                    current = scr.refine_damage(fitter, current, log=log)
-                    current.apply(cal)
-                    new_active = [(c, x) for (c, _), x in zip(current.active, current.x)]
-                active = new_active
-                refit_next = True
-                continue
-            if not named or len(named) == len(active):
-                final.apply(cal)          # nothing new: this pass stands
+            # the engineer's model's predictions and energy secants do not change between the
+            # passes (its nuisances are the same): made once
+            if "pb" not in base_once:
+                base_once["pb"] = preds_with(base, nuis_b)
+            pb = base_once["pb"]
+            if any(c.id == "damping" for c, _ in active):
+                # the damping ratio read from the decay, not from the time-domain fit, where it trades
+                # against the phase drift a frequency a few per cent off makes over the free vibration
+                # (budget.damping_datum: the identification's own bias cancels in the ratio)
+                md = MI.record_modes(prob, runs, pb, pb, f1)
+                zr, zb = ((md.get(k) or [None])[0] for k in ("record", "before"))
+                if zr and zb and (zr.get("zeta") or 0) > 0 and (zb.get("zeta") or 0) > 0 and z_base > 0:
+                    n_ = next(i for i, (c, _) in enumerate(active) if c.id == "damping")
+                    ratio = b.damping.ratio * zr["zeta"] / zb["zeta"]
+                    sd_ln = math.hypot((zr.get("zeta_sd") or 0.0) / zr["zeta"],
+                                       (zb.get("zeta_sd") or 0.0) / zb["zeta"])
+                    x_new = np.array([math.log(max(ratio, 1e-4))])
+                    active[n_] = (active[n_][0], x_new)
+                    final.x[n_] = x_new
+                    if final.sd:
+                        final.sd[n_] = np.array([sd_ln])
+                        final.sd_parts = None
+                    st_final = MM.realise(ctx, active)
+                    log(f"  damping ratio from the decay: {ratio:.4f} (ln SD {sd_ln:.3f})")
+            pa = preds_with(st_final, nuis_a)
+            fit = {
+                "calibration": {"runs": [r.id for r in cal], "before": metrics(prob, cal, pb),
+                                "after": metrics(prob, cal, pa)},
+                "heldout": {"runs": [r.id for r in hold], "before": metrics(prob, hold, pb) if hold else {},
+                            "after": metrics(prob, hold, pa) if hold else {}},
+            }
+            ok_before, worst_before = consistency(prob, runs, pb)
+            extra = None
+            if any(c.id in PRIOR_BASED for c, _ in active):
+                # a mechanism resting on priors (quarter-vehicle masses and tires, the joint's
+                # shape) reproduces its own effect to about EPS_PRIOR: that share is allowed
+                st_wo = MM.realise(ctx, [(c, x) for c, x in active if c.id not in PRIOR_BASED])
+                pwo = preds_with(st_wo, nuis_a)
+                extra = {rid: (EPS_PRIOR * (pa[rid] - pwo[rid])) ** 2 for rid in pa}
+            ok_after, worst_after = consistency(prob, runs, pa, extra_var=extra)
+            cells1 = residual_cells(runs, residuals(pa, runs), sensors, noise, f_qs)
+            modal = MI.record_modes(prob, runs, pb, pa, f1)
+            # each named mechanism's evidence beyond the budget: the chi-square its effect buys when
+            # the residual's covariance holds the budget's discrepancy as well as the noise
+            # (the first frequency a datum of its own, sharing the frequency budget with the dynamic
+            # data: budget.frequency_datum, budget.energy_frequency_secant)
+            mrec = (modal.get("record") or [None])[0]
+            mbase = (modal.get("before") or [None])[0]
+            # from here on, the frequency and damping data are the final identification's
+            modal_ref.update(record=mrec, before=mbase)
+            esd_a = secants(st_final, nuis_a)
+            if "esd_b" not in base_once:
+                base_once["esd_b"] = secants(base, nuis_b)
+            esd_b = base_once["esd_b"]
+            z_with = BG.damping_datum(BG.first_mode_damping(st_final.bridge), z_base, mrec, mbase)
+
+            pa_p, f_with, cost_with = profiled(st_final, nuis_a)
+            f_in_with = BG.frequency_inside(mrec, f1_read(st_final), bud)[0]
+            material = {}
+            for c, _ in active:
+                st_wo = MM.realise(ctx, [(cc, xx) for cc, xx in active if cc is not c])
+                p_wo, f_wo, cost_wo = profiled(st_wo, nuis_a)
+                z_wo = BG.damping_datum(BG.first_mode_damping(st_wo.bridge), z_base, mrec, mbase)
+                ev = BG.evidence_beyond_budget(prob, cal, pa_p, p_wo, bud, f1, (f_with, f_wo), esd_a,
+                                               (z_with, z_wo), (cost_with, cost_wo),
+                                               form_budget=bud_ev)
+                sd_t = stiff_nuis[0][0]
+                if c.id == "diaphragm_stiffness" and sd_t > 0:
+                    # the mechanism's parameter is the transverse stiffness, an idealisation of its
+                    # own (budget.transverse_nuisance): its evidence is what it buys beyond the
+                    # model without it with that stiffness free at its prior cost, profiled on the
+                    # models at PROFILE_Z of its SD (budget.profile_minimum)
+                    evs = []
+                    for z in BG.PROFILE_Z:
+                        if z == 0.0:
+                            evs.append(ev)
+                            continue
+                        st_z = BG.transverse_scaled_state(st_wo, z * sd_t)
+                        p_z, f_z, cost_z = profiled(st_z, nuis_a)
+                        z_z = BG.damping_datum(BG.first_mode_damping(st_z.bridge), z_base, mrec,
+                                               mbase)
+                        evs.append(BG.evidence_beyond_budget(
+                            prob, cal, pa_p, p_z, bud, f1, (f_with, f_z), esd_a, (z_with, z_z),
+                            (cost_with, cost_z), form_budget=bud_ev))
+                    log(f"  evidence of {c.label} before its own idealisation is profiled: {ev:.1f}")
+                    ev = BG.profile_minimum(evs)
+                # material also when the model without it is falsified on the first frequency (outside
+                # the frequency budget) and the model with it is not: the profiled nuisance prices a
+                # gap by its prior alone, the frequency test by where it lies
+                f_out_wo = f_in_with and not BG.frequency_inside(mrec, f1_read(st_wo), bud)[0]
+                material[c.label] = (ev, scr.penalty(c), ev > scr.penalty(c) or f_out_wo)
+                log(f"  evidence beyond the budget of {c.label}: {ev:.1f} (penalty {scr.penalty(c):.1f})"
+                    + ("; without it the first frequency is outside its budget" if f_out_wo else ""))
+            # the budget test of the engineer's model and of the named model (the material mechanisms
+            # only: a fitted mechanism the budget absorbs is not named, so the verdict does not rest
+            # on it), each with the frequency nuisance profiled; the frequency itself is judged on
+            # its own (budget.frequency_inside)
+            pb_p = profiled(base, nuis_b)[0]      # on this pass's identified frequency
+            named = [(c, x) for c, x in active if material[c.label][2]]
+            f_named = None
+            if not named:
+                pn_p = pb_p
+            elif len(named) == len(active):
+                pn_p = pa_p
+            else:
+                st_n = MM.realise(ctx, named)
+                pn_p = profiled(st_n, nuis_a)[0]
+                f_named = f1_read(st_n)
+            # the named model falsified by the budget test: the largest set of its mechanisms whose
+            # model is not (error-domain falsification, Goulet and Smith 2013: of the candidate
+            # models, keep those the data do not falsify), whether or not the engineer's model is
+            # (largest_unfalsified_subset)
+            demoted = []
+
+            def prior_share(mechs):
+                """The model of ``mechs`` without its prior-based mechanisms (profiled), whose
+                effect the budget test allows EPS_PRIOR of (budget.judge); None without one."""
+                if not any(c.id in PRIOR_BASED for c, _ in mechs):
+                    return None
+                st_w = MM.realise(ctx, [(c, x) for c, x in mechs if c.id not in PRIOR_BASED])
+                return profiled(st_w, nuis_a)[0], EPS_PRIOR
+
+            def falsified(p_s, f_s, mechs, e_g=esd_a):
+                j = BG.judge(prob, runs, p_s, bud, f1, e_g=e_g, prior=prior_share(mechs))
+                f_in = BG.frequency_inside(mrec, f_s, bud)[0] if f_s is not None else True
+                return (not f_in or any(v["outside"] for v in j.values()),
+                        sum(v["Q"] / max(v["expected"], 1e-300) for v in j.values()))
+
+            if len(named) >= 2 and falsified(
+                    pn_p, f_named if f_named is not None else f1_read(st_final), named)[0]:
+                def judged(sub):
+                    st_s = MM.realise(ctx, [named[i] for i in sub])
+                    p_s = profiled(st_s, nuis_a)[0]
+                    f_s = f1_read(st_s)
+                    return (*falsified(p_s, f_s, [named[i] for i in sub]), (p_s, f_s))
+
+                found = largest_unfalsified_subset(len(named), judged)
+                if found is not None:
+                    sub, (pn_p, f_named) = found
+                    demoted = [c.label for i, (c, _) in enumerate(named) if i not in sub]
+                    named = [named[i] for i in sub]
+                    log("  falsified together, not named: " + ", ".join(demoted))
+            # the held-out fit of both models with the frequency nuisance profiled too (the models
+            # the budget test judges): a mechanism that is right on the decay but leaves the
+            # frequency as it was shows its improvement there, not in a free vibration drifting
+            # out of phase
+            blk_p = "heldout" if hold else "calibration"
+            rr_p = hold if hold else cal
+            fit[blk_p]["before_profiled"] = metrics(prob, rr_p, pb_p)
+            fit[blk_p]["after_profiled"] = metrics(prob, rr_p, pn_p)
+            verdict, budget_rep, _outside0 = materiality(prob, runs, pb_p, pn_p, bud, f1, modal, fit,
+                                                      bool(named), (esd_b, esd_a if named else esd_b),
+                                                      f_named, prior_share(named))
+            mp = magnitude_phase_rows(runs, sensors, pb, pa)
+            timing["show_s"] = time.perf_counter() - t0
+            absorbed = [c for c, _ in active if not material[c.label][2]]
+            refill = (not refilled and verdict == "unexplained" and bool(absorbed)
+                      and len(named) < max_mechanisms
+                      and any(v.get("after", {}).get("outside") for k, v in budget_rep.items()
+                              if k != "first_frequency"))
+            if pass_ == 3 or not refill and (not refit_next or not named
+                                              or len(named) == len(active)):
                 break
-        # the named model is a subset of the fitted one (mechanisms the budget absorbs or
-        # falsified together): refit it alone and show and judge it again, so that the
-        # named values are not those fitted beside the mechanisms not named
-        log("  refit the named model: " + ", ".join(c.label for c, _ in named))
-        active = list(named)
-        refit_next = False
-    if first is not None and verdict == "unexplained" == first["verdict"]:
-        # unexplained before and after the refit: the first pass is reported, its fitted
-        # mechanisms the partial explanation (what helps most, not the named subset alone)
-        log("  unexplained with the refitted named model too: the first pass reported")
-        active, final, material = first["active"], first["final"], first["material"]
+            if first is None:
+                first = {"active": active, "final": final, "material": material,
+                         "named": {c.label for c, _ in named}, "verdict": verdict,
+                         "shown": (st_final, pa, fit, ok_after, worst_after, cells1, modal, named,
+                                   demoted, verdict, budget_rep, mp, nuis_a)}
+            t0 = time.perf_counter()
+            if refill:
+                # the residual is unexplained and some fitted mechanisms are absorbed by the budget:
+                # their slots went to what the noise alone could not tell from model form. The
+                # selection is run again from the named mechanisms with the absorbed ones left out
+                # (at their location: an absorbed gauge's gain leaves the other gauges' open), its
+                # trials ranked by their evidence beyond the budget on the sensors the named model
+                # leaves outside it (what is to be explained), so that a mechanism the first
+                # selection ranked below them is tried
+                refilled = True
+                exclude = {c.label for c in absorbed} | {c.id for c in absorbed
+                                                         if c.id == "girder_damage"}
+                log("  unexplained, the budget absorbing " + ", ".join(c.label for c in absorbed)
+                    + ": the selection again from the named model without them")
+                if named:
+                    current = fitter.fit(list(named), max_nfev=8, with_sd=False)
+                else:
+                    current = dataclasses.replace(base_fit, active=[], x=[], sd=None)
+                current.apply(cal)
+                r_cur = settle(list(named), current)
+                # the sensors the named model leaves outside the budget: what the slots are for
+                outside_idx = [j for j, s_ in enumerate(sensors)
+                               if budget_rep.get(s_.id, {}).get("after", {}).get("outside")]
+
+                def beyond_budget(fr, mechs):
+                    """A trial's evidence beyond the budget less its penalty (its own nuisances;
+                    the dynamic data's secants of the model just shown): the noise alone ranked
+                    the absorbed mechanisms first."""
+                    keep = {r.id: (r.arrival, r.dspeed, r.dlane) for r in cal}
+                    fr.apply(cal)
+                    act = list(zip(mechs, fr.x))
+                    st_w, st_o = MM.realise(ctx, act), MM.realise(ctx, act[:-1])
+                    p_w = {r.id: prob.predict(st_w, r)[0] for r in cal}
+                    p_o = {r.id: prob.predict(st_o, r)[0] for r in cal}
+                    for r in cal:
+                        r.arrival, r.dspeed, r.dlane = keep[r.id]
+                    return (BG.evidence_beyond_budget(prob, cal, p_w, p_o, bud, f1, e_g=esd_a,
+                                                      only=outside_idx, form_budget=bud_ev)
+                            - scr.penalty(mechs[-1]))
+
+                new_active, current, r_cur = select(list(named), current, r_cur, exclude,
+                                                    rank=beyond_budget, top_k=REFILL_TOP)
+                if len(new_active) > len(named):
+                    if any(c.id == "girder_damage" for c, _ in new_active[len(named):]):
+                        current = scr.refine_damage(fitter, current, log=log)
+                        current.apply(cal)
+                        new_active = [(c, x) for (c, _), x in zip(current.active, current.x)]
+                    active = new_active
+                    refit_next = True
+                    continue
+                if not named or len(named) == len(active):
+                    final.apply(cal)          # nothing new: this pass stands
+                    break
+            # the named model is a subset of the fitted one (mechanisms the budget absorbs or
+            # falsified together): refit it alone and show and judge it again, so that the
+            # named values are not those fitted beside the mechanisms not named
+            log("  refit the named model: " + ", ".join(c.label for c, _ in named))
+            active = list(named)
+            refit_next = False
+        if first is not None and verdict == "unexplained" == first["verdict"]:
+            # unexplained before and after the refit: the first pass is reported, its fitted
+            # mechanisms the partial explanation (what helps most, not the named subset alone)
+            log("  unexplained with the refitted named model too: the first pass reported")
+            active, final, material = first["active"], first["final"], first["material"]
+            (st_final, pa, fit, ok_after, worst_after, cells1, modal, named, demoted, verdict,
+             budget_rep, mp, nuis_a) = first["shown"]
+            final.apply(cal)
+            first = None
+        # unexplained with as many mechanisms as the selection allows: the selection goes
+        # on by the same evidence (noise-only dBIC, effect >= A_MIN) to at most
+        # MAX_PARTIAL_MECHANISMS, and the pass is shown again; its fitted mechanisms are the
+        # partial explanation where the verdict stays unexplained (a verdict it would
+        # change is not taken: more simultaneous omissions than MAX_MECHANISMS are not
+        # named from a load test)
+        if (extended is None and verdict == "unexplained" and max_mechanisms == MAX_MECHANISMS
+                and len(active) >= max_mechanisms):
+            extended = (active, final, material, (st_final, pa, fit, ok_after, worst_after,
+                                                  cells1, modal, named, demoted, verdict,
+                                                  budget_rep, mp, nuis_a), len(history))
+            final.apply(cal)
+            ext, current, r_cur = select(list(active), final, settle(list(active), final),
+                                         cap=MAX_PARTIAL_MECHANISMS)
+            if len(ext) > len(active):
+                log("  unexplained with " + str(len(active)) + " mechanisms: the selection on "
+                    "to " + str(len(ext)) + " for the partial explanation")
+                active, first, refilled, refit_next = ext, None, True, False
+                continue
+            extended = None
+        elif extended is not None and not pruned and verdict == "unexplained":
+            # of the mechanisms beyond MAX_MECHANISMS, those the evidence beyond the budget
+            # supports (material) are kept, and the model of those shown again
+            pruned = True
+            n0 = len(extended[0])
+            keep = active[:n0] + [(c, x) for c, x in active[n0:] if material[c.label][2]]
+            if len(keep) == n0:
+                log("  no mechanism beyond " + str(n0) + " is material: the partial "
+                    "explanation as it was")
+                verdict = "changed"          # restored below
+            elif len(keep) < len(active):
+                log("  the partial explanation's material mechanisms beyond " + str(n0) + ": "
+                    + ", ".join(c.label for c, _ in keep[n0:]))
+                active, first, refilled, refit_next = keep, None, True, False
+                continue
+        break
+    if extended is not None and verdict != "unexplained":
+        log("  the extended model not taken (" + verdict + ")")
+        active, final, material = extended[:3]
         (st_final, pa, fit, ok_after, worst_after, cells1, modal, named, demoted, verdict,
-         budget_rep, mp, nuis_a) = first["shown"]
+         budget_rep, mp, nuis_a) = extended[3]
+        del history[extended[4]:]
         final.apply(cal)
-        first = None
 
     # ---------------------------------------------------------------- mechanisms for the report
     def report_entries(active, final):

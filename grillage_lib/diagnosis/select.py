@@ -21,7 +21,9 @@ when the model explains everything.
    effect smaller than that is not visible in any one record; the benchmark effects are 3-10).
    Forward selection, the best candidate per round, each mechanism id at most once, at most
    ``MAX_MECHANISMS = 3`` (more simultaneous omissions than that are not identifiable from a
-   load test: the verdict is then ``unexplained``).
+   load test: the verdict is then ``unexplained``; its partial explanation may go on to
+   ``MAX_PARTIAL_MECHANISMS``, keeping those beyond three that are material beyond the
+   model-form budget, where the verdict stays ``unexplained``: pipeline).
 4. **Explained?** After the fit, every sensor's residual variance over all runs (and every
    sensor x run x window cell's) is compared with its pre-arrival noise by an F-test at a family
    error rate of 0.1 % (Bonferroni over sensors and over cells), allowing a model-form floor of
@@ -60,6 +62,9 @@ A_MIN = 1.0
 EPS_PRIOR = 0.2              # share of a prior-based mechanism's own effect it is trusted to
 PRIOR_BASED = ("vehicle_interaction", "joint_bump")
 MAX_MECHANISMS = 3
+#: where the residual stays unexplained with MAX_MECHANISMS fitted, the selection goes on by the
+#: same evidence to at most this many for the partial explanation (pipeline; never named)
+MAX_PARTIAL_MECHANISMS = 6
 EPS_MODEL = 0.005
 ALPHA_FAMILY = 1e-3
 SCREEN_TOP = 3
