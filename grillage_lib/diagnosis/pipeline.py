@@ -384,8 +384,9 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
         """Forward selection from ``active`` (fitted as ``current``, its whitened residual
         ``r_cur``): each round screens the candidates not yet in (nor in ``exclude``: labels,
         or ids excluded whatever their choice), fits the best ``top_k`` and accepts the best
-        by its BIC gain, up to ``max_mechanisms`` (``cap`` where given); with ``rank(fit, mechanisms)`` (the gain
-        beyond the budget less the penalty), by that instead, where it is positive.
+        by its BIC gain, up to ``max_mechanisms`` (``cap`` where given); with ``rank(fit,
+        mechanisms)`` (the gain beyond the budget less the penalty), by that instead, where it
+        is positive.
         Returns (active, current, r_cur)."""
         while len(active) < (cap or max_mechanisms):
             ids = {c.id for c, _ in active}
