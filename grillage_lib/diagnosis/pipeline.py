@@ -647,6 +647,7 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
     refit_next = True         # whether a pass may still be followed by the named model's refit
     extended = None           # the state before the partial explanation was extended
     pruned = False            # whether its mechanisms the budget does not support were left out
+    take_extended = True      # whether the extended partial explanation stands
     while True:
         for pass_ in range(4):       # at most: first, named refit, refill, named refit
             if active:
@@ -956,15 +957,15 @@ def _diagnose(bridge, recordings, *, heldout, figures, report, verbose, max_mech
             if len(keep) == n0:
                 log("  no mechanism beyond " + str(n0) + " is material: the partial "
                     "explanation as it was")
-                verdict = "changed"          # restored below
+                take_extended = False
             elif len(keep) < len(active):
                 log("  the partial explanation's material mechanisms beyond " + str(n0) + ": "
                     + ", ".join(c.label for c, _ in keep[n0:]))
                 active, first, refilled, refit_next = keep, None, True, False
                 continue
         break
-    if extended is not None and verdict != "unexplained":
-        log("  the extended model not taken (" + verdict + ")")
+    if extended is not None and (verdict != "unexplained" or not take_extended):
+        log("  the extended model not taken (verdict " + verdict + ")")
         active, final, material = extended[:3]
         (st_final, pa, fit, ok_after, worst_after, cells1, modal, named, demoted, verdict,
          budget_rep, mp, nuis_a) = extended[3]
